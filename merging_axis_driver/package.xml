@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>merging_axis_driver</name>
+  <version>0.1.0</version>
+  <description>Axis driver for one 3-axis positioner: joint_trajectory_controller semantics over a backend (simulation now, fieldbus later).</description>
+  <maintainer email="merging@example.com">merging team</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>merging_interfaces</exec_depend>
+  <exec_depend>merging_planner_node</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

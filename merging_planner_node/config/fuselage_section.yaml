@@ -1,0 +1,18 @@
+# Default cell: a narrow-body fuselage barrel section on four 3-axis positioners (SI units).
+# Source of the numbers: ../shared/notes/domain.md §2. "estimate" marks numbers that are assumed, not measured.
+part:
+  mass: 5000.0                       # kg, estimate ("several tonnes")
+  inertia: [20000.0, 36667.0, 36667.0]  # kg m^2 about the CoM, part axes; thin shell R 2.0 m, L 8.0 m (estimate)
+gravity: [0.0, 0.0, -9.80665]        # m/s^2, world frame
+nominal_pose:                        # pose at which every axis coordinate is zero (part frame = world frame)
+  position: [0.0, 0.0, 0.0]          # m
+  quaternion: [0.0, 0.0, 0.0, 1.0]   # x, y, z, w
+axis_defaults:
+  x: {slider_mass: 500.0, stroke: [-0.150, 0.150], v_max: 0.010, a_max: 0.010, j_max: 0.050, f_max: 5000.0}   # all estimates
+  y: {slider_mass: 250.0, stroke: [-0.150, 0.150], v_max: 0.010, a_max: 0.010, j_max: 0.050, f_max: 5000.0}   # all estimates
+  z: {slider_mass: 100.0, stroke: [-0.100, 0.100], v_max: 0.010, a_max: 0.010, j_max: 0.050, f_max: 30000.0}  # all estimates
+positioners:                         # ball-joint centres in the part frame, m (estimate: 6 m x 3 m rectangle, 2 m below the CoM)
+  - {name: positioner_1, ball_joint: [3.0, 1.5, -2.0]}
+  - {name: positioner_2, ball_joint: [3.0, -1.5, -2.0]}
+  - {name: positioner_3, ball_joint: [-3.0, -1.5, -2.0]}
+  - {name: positioner_4, ball_joint: [-3.0, 1.5, -2.0]}

@@ -1,0 +1,89 @@
+"""Newton-Euler dynamics of part and sliders (Du & Zou eq. 6-11), world frame, SI units, batched over samples.
+
+Part:    m_p a - m_p g = sum f_i,   I_w alpha + omega x I_w omega = sum rho_i x f_i,   rho_i = R r_i, I_w = R I_p R^T
+Sliders: F_i = M_i q_ddot_i + f_i - m_iz g   (eq. 8; f_i is the ball-joint force on the part)
+Together P = W F (eq. 9) with W = [I3 ... I3; [rho_1]x ... [rho_4]x] (6 x 12). The paper writes the moment rows in the
+part frame ([r_i]x R^-1); that is the same equations premultiplied by blockdiag(I, R^T), so the solution set of
+W F = P, its minimum-norm element and its null space are the same.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .kinematics import skew
+from .system_model import SystemModel
+
+
+def structure_matrix(model: SystemModel, rotations: Rotation) -> np.ndarray:
+    """(n, 6, 12) W for each attitude."""
+    arms = np.stack([rotations.apply(r) for r in model.ball_joints], axis=1).reshape(-1, 4, 3)
+    n = arms.shape[0]
+    matrix = np.zeros((n, 6, 12))
+    for i in range(4):
+        matrix[:, :3, 3 * i : 3 * i + 3] = np.eye(3)
+        matrix[:, 3:, 3 * i : 3 * i + 3] = skew(arms[:, i])
+    return matrix
+
+
+def slider_loads(model: SystemModel, axis_accelerations: np.ndarray, gravity: bool = True) -> np.ndarray:
+    """(n, 4, 3) M_i q_ddot_i - m_iz g: what each drive spends on its own sliders, N."""
+    accelerations = np.asarray(axis_accelerations, dtype=float).reshape(-1, 4, 3)
+    masses = np.array([np.diag(p.slider_mass_matrix) for p in model.positioners])
+    loads = masses[None] * accelerations
+    if gravity:
+        loads = loads - model.slider_masses_z[None, :, None] * model.gravity[None, None, :]
+    return loads
+
+
+def generalized_wrench(
+    model: SystemModel,
+    rotations: Rotation,
+    com_acceleration: np.ndarray,
+    angular_velocity: np.ndarray,
+    angular_acceleration: np.ndarray,
+    axis_accelerations: np.ndarray,
+    gravity: bool = True,
+) -> np.ndarray:
+    """(n, 6) P of eq. 9: force (N) and moment about the CoM (N m) the 12 axes must supply, world frame."""
+    com_acceleration = np.atleast_2d(com_acceleration)
+    omega = np.atleast_2d(angular_velocity)
+    alpha = np.atleast_2d(angular_acceleration)
+    matrices = rotations.as_matrix().reshape(-1, 3, 3)
+    inertia = matrices @ model.part_inertia @ matrices.transpose(0, 2, 1)
+    arms = np.stack([rotations.apply(r) for r in model.ball_joints], axis=1).reshape(-1, 4, 3)
+    loads = slider_loads(model, axis_accelerations, gravity)
+    force = model.part_mass * com_acceleration + loads.sum(axis=1)
+    if gravity:
+        force = force - model.part_mass * model.gravity
+    moment = (
+        np.einsum("nij,nj->ni", inertia, alpha)
+        + np.cross(omega, np.einsum("nij,nj->ni", inertia, omega))
+        + np.cross(arms, loads).sum(axis=1)
+    )
+    return np.concatenate([force, moment], axis=1)
+
+
+def min_norm_axis_forces(structure: np.ndarray, wrench: np.ndarray) -> np.ndarray:
+    """(n, 12) F = W^T (W W^T)^-1 P (eq. 11 with the right pseudo-inverse), through a QR factorisation of W^T."""
+    q, r = np.linalg.qr(np.transpose(structure, (0, 2, 1)))
+    y = np.linalg.solve(np.transpose(r, (0, 2, 1)), wrench[..., None])
+    return (q @ y)[..., 0]
+
+
+def null_space_basis(structure: np.ndarray) -> np.ndarray:
+    """(12, 6) orthonormal basis of the internal forces: W N = 0, for one (6, 12) W."""
+    _, _, vt = np.linalg.svd(structure)
+    return vt[6:].T
+
+
+def null_space_projector(structure: np.ndarray) -> np.ndarray:
+    """(12, 12) I - W^+ W of eq. 10, for one (6, 12) W."""
+    basis = null_space_basis(structure)
+    return basis @ basis.T
+
+
+def ball_joint_forces(model: SystemModel, axis_forces: np.ndarray, axis_accelerations: np.ndarray) -> np.ndarray:
+    """(n, 4, 3) force on the part at each ball joint, N: f_i = F_i - (M_i q_ddot_i - m_iz g)."""
+    return np.asarray(axis_forces).reshape(-1, 4, 3) - slider_loads(model, axis_accelerations)

@@ -1,0 +1,91 @@
+"""A rest-to-rest task-space path on SE(3): straight CoM line and SO(3) geodesic, parameterised by s in [0, 1].
+
+p(s) = p0 + s (p1 - p0),  R(s) = R0 Exp(s phi) with phi = Log(R0^T R1) (part frame). Every axis then follows
+q_i(s) = R(s) r_i + p(s) - base_i, so one shared s(t) keeps the 12 axes on the rigid-body motion exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .kinematics import skew
+from .pose import Pose
+from .system_model import SystemModel
+
+
+@dataclass(frozen=True)
+class AxisPathDerivatives:
+    """Axis coordinates and their s-derivatives on a grid: (n, 12) arrays, m per unit s^k."""
+
+    position: np.ndarray
+    first: np.ndarray
+    second: np.ndarray
+    third: np.ndarray
+
+
+class GeodesicPath:
+    """Path from start to end pose; the part-frame rotation vector phi is constant along it."""
+
+    def __init__(self, model: SystemModel, start: Pose, end: Pose):
+        self.model = model
+        self.start = start
+        self.end = end
+        self.translation = end.position - start.position
+        self.rotation_vector = (start.rotation.inv() * end.rotation).as_rotvec()
+        generator = skew(self.rotation_vector)
+        arms = model.ball_joints
+        # Part-frame vectors [phi]x^k r_i whose world images give the k-th s-derivative of the rotation part.
+        self._arm_derivatives = [arms @ np.linalg.matrix_power(generator, k).T for k in (1, 2, 3)]
+
+    def rotation(self, s: np.ndarray) -> Rotation:
+        return self.start.rotation * Rotation.from_rotvec(np.outer(np.atleast_1d(s), self.rotation_vector))
+
+    def pose(self, s: float) -> Pose:
+        """The pose at s; s = 1 returns the end pose exactly."""
+        if s >= 1.0:
+            return self.end
+        return Pose(self.start.position + s * self.translation, self.rotation(s)[0])
+
+    def positions(self, s: np.ndarray) -> np.ndarray:
+        """(n, 3) CoM positions, m."""
+        return self.start.position + np.outer(np.atleast_1d(s), self.translation)
+
+    def angular_velocity_direction(self, s: np.ndarray) -> np.ndarray:
+        """(n, 3) world angular velocity per unit s_dot (rad); the angular acceleration is this times s_ddot."""
+        return self.rotation(s).apply(self.rotation_vector)
+
+    def ball_joints(self, s: np.ndarray) -> np.ndarray:
+        """(n, 4, 3) ball-joint centres in the world frame, m."""
+        s = np.atleast_1d(s)
+        rotations = self.rotation(s)
+        arms = np.stack([rotations.apply(arm) for arm in self.model.ball_joints], axis=1)
+        return arms + self.positions(s)[:, None, :]
+
+    def axis_derivatives(self, s: np.ndarray) -> AxisPathDerivatives:
+        """q(s), q'(s), q''(s), q'''(s) for all 12 axes, analytic."""
+        s = np.atleast_1d(s)
+        rotations = self.rotation(s)
+        n = len(s)
+
+        def rotated(vectors: np.ndarray) -> np.ndarray:
+            return np.stack([rotations.apply(v) for v in vectors], axis=1).reshape(n, 12)
+
+        position = self.ball_joints(s).reshape(n, 12) - self.model.axis_bases.reshape(12)
+        first = rotated(self._arm_derivatives[0]) + np.tile(self.translation, 4)
+        return AxisPathDerivatives(position, first, rotated(self._arm_derivatives[1]), rotated(self._arm_derivatives[2]))
+
+    def derivative_bounds(self, samples: int = 513) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(12,) upper bounds of |q'|, |q''|, |q'''| over all s in [0, 1] (grid maxima plus the Lipschitz gap)."""
+        grid = np.linspace(0.0, 1.0, samples)
+        derivatives = self.axis_derivatives(grid)
+        half_step = 0.5 / (samples - 1)
+        angle = float(np.linalg.norm(self.rotation_vector))
+        arm = float(np.linalg.norm(self.model.ball_joints, axis=1).max())
+        fourth = angle**4 * arm
+        d3 = np.abs(derivatives.third).max(axis=0) + fourth * half_step
+        d2 = np.abs(derivatives.second).max(axis=0) + d3 * half_step
+        d1 = np.abs(derivatives.first).max(axis=0) + d2 * half_step
+        return d1, d2, d3

@@ -1,0 +1,108 @@
+"""Kinematics of the 4 x 3-axis cell (Du & Zou eq. 1-5).
+
+Axis coordinates are q_i - base_i with q_i = R r_i + p (eq. 1), base_i = the ball joint's world position at the
+nominal pose, so all 12 coordinates are 0 there. Order of 12-vectors: positioner_1_x ... positioner_4_z. SI units.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .pose import Pose
+from .system_model import SystemModel
+
+
+def skew(vector: np.ndarray) -> np.ndarray:
+    """[v]x with [v]x w = v x w; works on (..., 3) arrays."""
+    vector = np.asarray(vector, dtype=float)
+    x, y, z = vector[..., 0], vector[..., 1], vector[..., 2]
+    zero = np.zeros_like(x)
+    return np.stack(
+        [np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)],
+        axis=-2,
+    )
+
+
+def ball_joint_positions(model: SystemModel, pose: Pose) -> np.ndarray:
+    """(4, 3) ball-joint centres in the world frame, m (eq. 1)."""
+    return pose.rotation.apply(model.ball_joints) + pose.position
+
+
+def inverse_kinematics(model: SystemModel, pose: Pose) -> np.ndarray:
+    """(12,) axis coordinates, m."""
+    return (ball_joint_positions(model, pose) - model.axis_bases).reshape(12)
+
+
+def twist_jacobian(model: SystemModel, rotation: Rotation) -> np.ndarray:
+    """(12, 6) map from the part twist (v of the CoM m/s, omega rad/s, both world) to axis velocities (eq. 2)."""
+    lever_arms = rotation.apply(model.ball_joints)
+    jacobian = np.zeros((12, 6))
+    for i, arm in enumerate(lever_arms):
+        jacobian[3 * i : 3 * i + 3, :3] = np.eye(3)
+        jacobian[3 * i : 3 * i + 3, 3:] = -skew(arm)
+    return jacobian
+
+
+def _zxz_rotation_derivatives(psi: float, theta: float, phi: float):
+    """R and its first and second partial derivatives with respect to (psi, theta, phi)."""
+    k_z, k_x = skew(np.array([0.0, 0.0, 1.0])), skew(np.array([1.0, 0.0, 0.0]))
+    r_psi = Rotation.from_euler("z", psi).as_matrix()
+    r_theta = Rotation.from_euler("x", theta).as_matrix()
+    r_phi = Rotation.from_euler("z", phi).as_matrix()
+    factors = [(r_psi, k_z), (r_theta, k_x), (r_phi, k_z)]
+
+    def product(orders):
+        matrix = np.eye(3)
+        for (rotation, generator), order in zip(factors, orders, strict=True):
+            matrix = matrix @ np.linalg.matrix_power(generator, order) @ rotation
+        return matrix
+
+    first = [product([1 if j == k else 0 for j in range(3)]) for k in range(3)]
+    second = [[product([(j == k) + (j == m) for j in range(3)]) for m in range(3)] for k in range(3)]
+    return product([0, 0, 0]), first, second
+
+
+def zxz_jacobian(model: SystemModel, pose_s: np.ndarray) -> np.ndarray:
+    """(12, 6) J with q_dot = J S_dot for the paper's S = (p m, psi theta phi rad) (eq. 3, as a forward map)."""
+    _, first, _ = _zxz_rotation_derivatives(*pose_s[3:])
+    jacobian = np.zeros((12, 6))
+    for i, r_i in enumerate(model.ball_joints):
+        jacobian[3 * i : 3 * i + 3, :3] = np.eye(3)
+        for k in range(3):
+            jacobian[3 * i : 3 * i + 3, 3 + k] = first[k] @ r_i
+    return jacobian
+
+
+def zxz_hessian(model: SystemModel, pose_s: np.ndarray) -> np.ndarray:
+    """(12, 6, 6) H with q_ddot = J S_ddot + S_dot^T H S_dot (eq. 4-5); the translation block is zero."""
+    _, _, second = _zxz_rotation_derivatives(*pose_s[3:])
+    hessian = np.zeros((12, 6, 6))
+    for i, r_i in enumerate(model.ball_joints):
+        for k in range(3):
+            for m in range(3):
+                hessian[3 * i : 3 * i + 3, 3 + k, 3 + m] = second[k][m] @ r_i
+    return hessian
+
+
+@dataclass(frozen=True)
+class ForwardKinematicsResult:
+    """Best rigid pose for 12 measured axis coordinates; residual_rms (m) measures their rigid-body inconsistency."""
+
+    pose: Pose
+    residual_rms: float
+    residuals: np.ndarray
+
+
+def forward_kinematics(model: SystemModel, axis_positions: np.ndarray) -> ForwardKinematicsResult:
+    """Least-squares pose (Kabsch) from (12,) axis coordinates, m."""
+    measured = np.asarray(axis_positions, dtype=float).reshape(4, 3) + model.axis_bases
+    ball_joints = model.ball_joints
+    measured_centroid, model_centroid = measured.mean(axis=0), ball_joints.mean(axis=0)
+    rotation, _ = Rotation.align_vectors(measured - measured_centroid, ball_joints - model_centroid)
+    position = measured_centroid - rotation.apply(model_centroid)
+    pose = Pose(position, rotation)
+    residuals = measured - ball_joint_positions(model, pose)
+    return ForwardKinematicsResult(pose, float(np.sqrt(np.mean(np.sum(residuals**2, axis=1)))), residuals)

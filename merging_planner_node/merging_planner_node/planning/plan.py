@@ -1,0 +1,132 @@
+"""A planned merge: consecutive rest-to-rest segments (align, dock), each a geodesic path with one time scaling.
+
+sample(t) gives everything downstream needs at times t (s, from the plan start), analytically: the part pose and
+twist, the 12 axis positions, velocities, accelerations and jerks (m, m/s, m/s^2, m/s^3) and the minimum-norm
+axis drive forces (N, eq. 8 with slider inertia and the z slider's weight).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .dynamics import generalized_wrench, min_norm_axis_forces, structure_matrix
+from .geodesic_path import GeodesicPath
+from .pose import Pose
+from .system_model import SystemModel
+from .time_scaling import QuinticScaling, SCurveScaling
+
+
+@dataclass(frozen=True)
+class PlanSegment:
+    """phase is 'align' or 'dock'; start_time in s from the plan start."""
+
+    phase: str
+    path: GeodesicPath
+    scaling: QuinticScaling | SCurveScaling
+    start_time: float
+
+    @property
+    def duration(self) -> float:
+        return self.scaling.duration
+
+    @property
+    def end_time(self) -> float:
+        return self.start_time + self.duration
+
+
+@dataclass(frozen=True)
+class PlanSamples:
+    """Plan state at n times; 12-vectors in SystemModel.joint_names order."""
+
+    time: np.ndarray
+    segment: np.ndarray
+    path_parameter: np.ndarray
+    com_position: np.ndarray
+    rotation: Rotation
+    angular_velocity: np.ndarray
+    axis_position: np.ndarray
+    axis_velocity: np.ndarray
+    axis_acceleration: np.ndarray
+    axis_jerk: np.ndarray
+    axis_force: np.ndarray
+
+
+@dataclass(frozen=True)
+class Plan:
+    model: SystemModel
+    profile: str
+    segments: tuple[PlanSegment, ...]
+
+    @property
+    def duration(self) -> float:
+        return self.segments[-1].end_time
+
+    @property
+    def initial_pose(self) -> Pose:
+        return self.segments[0].path.start
+
+    @property
+    def target_pose(self) -> Pose:
+        return self.segments[-1].path.end
+
+    def phase_duration(self, phase: str) -> float:
+        return sum(segment.duration for segment in self.segments if segment.phase == phase)
+
+    def sample(self, times: np.ndarray) -> PlanSamples:
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        starts = np.array([segment.start_time for segment in self.segments])
+        index = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(self.segments) - 1)
+        n = len(times)
+        s_all, p_all, w_all = np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3))
+        quaternions = np.zeros((n, 4))
+        q, qd, qdd, qddd, force = (np.zeros((n, 12)) for _ in range(5))
+        for k, segment in enumerate(self.segments):
+            mask = index == k
+            if not mask.any():
+                continue
+            path = segment.path
+            s, sd, sdd, sddd = segment.scaling.evaluate(times[mask] - segment.start_time)
+            d = path.axis_derivatives(s)
+            rotations = path.rotation(s)
+            direction = path.angular_velocity_direction(s)
+            s_all[mask] = s
+            p_all[mask] = path.positions(s)
+            quaternions[mask] = rotations.as_quat()
+            w_all[mask] = direction * sd[:, None]
+            q[mask] = d.position
+            qd[mask] = d.first * sd[:, None]
+            qdd[mask] = d.first * sdd[:, None] + d.second * (sd**2)[:, None]
+            qddd[mask] = d.first * sddd[:, None] + 3.0 * d.second * (sd * sdd)[:, None] + d.third * (sd**3)[:, None]
+            wrench = generalized_wrench(
+                self.model,
+                rotations,
+                np.outer(sdd, path.translation),
+                direction * sd[:, None],
+                direction * sdd[:, None],
+                qdd[mask],
+            )
+            force[mask] = min_norm_axis_forces(structure_matrix(self.model, rotations), wrench)
+        return PlanSamples(
+            time=times,
+            segment=index,
+            path_parameter=s_all,
+            com_position=p_all,
+            rotation=Rotation.from_quat(quaternions),
+            angular_velocity=w_all,
+            axis_position=q,
+            axis_velocity=qd,
+            axis_acceleration=qdd,
+            axis_jerk=qddd,
+            axis_force=force,
+        )
+
+    def sample_times(self, rate: float) -> np.ndarray:
+        """Times covering every segment at >= rate Hz, both ends of each segment included."""
+        pieces = []
+        for segment in self.segments:
+            count = int(np.ceil(segment.duration * rate)) + 1
+            pieces.append(np.linspace(segment.start_time, segment.end_time, count))
+        return np.unique(np.concatenate(pieces))

@@ -1,0 +1,234 @@
+"""The cell: part, four positioners with world-parallel x/y/z axes, their limits. Loaded from YAML, SI units."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+from scipy.spatial.transform import Rotation
+
+AXIS_NAMES = ("x", "y", "z")
+AXIS_FIELDS = ("slider_mass", "stroke", "v_max", "a_max", "j_max", "f_max")
+
+
+class ConfigError(ValueError):
+    """A system file that is malformed or inconsistent; the message names the key."""
+
+
+@dataclass(frozen=True)
+class AxisLimits:
+    """One axis: slider mass (kg), stroke (m, axis coordinate), v (m/s), a (m/s^2), jerk (m/s^3), force (N)."""
+
+    slider_mass: float
+    stroke_min: float
+    stroke_max: float
+    v_max: float
+    a_max: float
+    j_max: float
+    f_max: float
+
+
+@dataclass(frozen=True)
+class Positioner:
+    """A 3-axis positioner: ball-joint centre in the part frame (m) and its x, y, z axes."""
+
+    name: str
+    ball_joint: np.ndarray
+    axes: tuple[AxisLimits, AxisLimits, AxisLimits]
+
+    @property
+    def slider_mass_matrix(self) -> np.ndarray:
+        """The paper's m_i (kg): x carries y carries z."""
+        mx, my, mz = (axis.slider_mass for axis in self.axes)
+        return np.diag([mx + my + mz, my + mz, mz])
+
+
+@dataclass(frozen=True)
+class SystemModel:
+    """Part (mass kg, inertia kg m^2 about the CoM in part axes), gravity (m/s^2), positioners, nominal pose."""
+
+    part_mass: float
+    part_inertia: np.ndarray
+    gravity: np.ndarray
+    positioners: tuple[Positioner, ...]
+    nominal_position: np.ndarray
+    nominal_rotation: Rotation
+
+    @property
+    def joint_names(self) -> list[str]:
+        """positioner_<i>_<x|y|z>, the order of every 12-vector."""
+        return [f"{p.name}_{axis}" for p in self.positioners for axis in AXIS_NAMES]
+
+    @property
+    def ball_joints(self) -> np.ndarray:
+        """(4, 3) ball-joint centres in the part frame, m."""
+        return np.array([p.ball_joint for p in self.positioners])
+
+    @property
+    def axis_bases(self) -> np.ndarray:
+        """(4, 3) world position of each ball joint at the nominal pose: axis coordinate zero, m."""
+        return self.nominal_rotation.apply(self.ball_joints) + self.nominal_position
+
+    def axis_limit(self, field: str) -> np.ndarray:
+        """A field of AxisLimits for all 12 axes, in joint_names order."""
+        return np.array([getattr(axis, field) for p in self.positioners for axis in p.axes])
+
+    @property
+    def slider_masses_z(self) -> np.ndarray:
+        """(4,) z-slider (ram) masses, kg: the weight each z drive carries besides the part."""
+        return np.array([p.axes[2].slider_mass for p in self.positioners])
+
+
+def _number(value, key: str, *, positive: bool = False, nonnegative: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"{key}: expected a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(f"{key}: must be finite, got {value}")
+    if positive and value <= 0.0:
+        raise ConfigError(f"{key}: must be > 0, got {value}")
+    if nonnegative and value < 0.0:
+        raise ConfigError(f"{key}: must be >= 0, got {value}")
+    return value
+
+
+def _vector(value, key: str, size: int) -> np.ndarray:
+    if not isinstance(value, list | tuple) or len(value) != size:
+        raise ConfigError(f"{key}: expected a list of {size} numbers, got {value!r}")
+    return np.array([_number(v, f"{key}[{i}]") for i, v in enumerate(value)])
+
+
+def _mapping(value, key: str) -> dict:
+    if not isinstance(value, dict):
+        raise ConfigError(f"{key}: expected a mapping, got {value!r}")
+    return value
+
+
+def _require(mapping: dict, name: str, key: str):
+    if name not in mapping:
+        raise ConfigError(f"{key}.{name}: missing")
+    return mapping[name]
+
+
+def _reject_unknown(mapping: dict, allowed: tuple[str, ...], key: str) -> None:
+    unknown = sorted(set(mapping) - set(allowed))
+    if unknown:
+        raise ConfigError(f"{key}: unknown key(s) {unknown}; allowed: {list(allowed)}")
+
+
+def _axis_limits(fields: dict, key: str) -> AxisLimits:
+    _reject_unknown(fields, AXIS_FIELDS, key)
+    for field in AXIS_FIELDS:
+        _require(fields, field, key)
+    stroke = _vector(fields["stroke"], f"{key}.stroke", 2)
+    if not stroke[0] < 0.0 < stroke[1]:
+        raise ConfigError(f"{key}.stroke: must satisfy min < 0 < max (0 is the nominal pose), got {list(stroke)}")
+    return AxisLimits(
+        slider_mass=_number(fields["slider_mass"], f"{key}.slider_mass", nonnegative=True),
+        stroke_min=float(stroke[0]),
+        stroke_max=float(stroke[1]),
+        v_max=_number(fields["v_max"], f"{key}.v_max", positive=True),
+        a_max=_number(fields["a_max"], f"{key}.a_max", positive=True),
+        j_max=_number(fields["j_max"], f"{key}.j_max", positive=True),
+        f_max=_number(fields["f_max"], f"{key}.f_max", positive=True),
+    )
+
+
+def _rotation(quaternion: np.ndarray, key: str) -> Rotation:
+    norm = float(np.linalg.norm(quaternion))
+    if abs(norm - 1.0) > 1e-6:
+        raise ConfigError(f"{key}: quaternion must be unit (|q| = 1 within 1e-6), got |q| = {norm:.9g}")
+    return Rotation.from_quat(quaternion)
+
+
+def model_from_dict(data: dict) -> SystemModel:
+    """Validate a parsed system file and build the model; raises ConfigError naming the key."""
+    data = _mapping(data, "<root>")
+    _reject_unknown(data, ("part", "gravity", "nominal_pose", "axis_defaults", "positioners"), "<root>")
+    part = _mapping(_require(data, "part", "<root>"), "part")
+    _reject_unknown(part, ("mass", "inertia"), "part")
+    mass = _number(_require(part, "mass", "part"), "part.mass", positive=True)
+    inertia_value = _require(part, "inertia", "part")
+    if isinstance(inertia_value, list) and len(inertia_value) == 3 and all(isinstance(r, list) for r in inertia_value):
+        inertia = np.array([_vector(row, f"part.inertia[{i}]", 3) for i, row in enumerate(inertia_value)])
+    else:
+        inertia = np.diag(_vector(inertia_value, "part.inertia", 3))
+    if not np.allclose(inertia, inertia.T, rtol=0.0, atol=1e-9 * np.abs(inertia).max()):
+        raise ConfigError("part.inertia: must be symmetric")
+    eigenvalues = np.linalg.eigvalsh(inertia)
+    if eigenvalues.min() <= 0.0:
+        raise ConfigError(f"part.inertia: must be positive definite, eigenvalues {eigenvalues.tolist()}")
+    gravity = _vector(_require(data, "gravity", "<root>"), "gravity", 3)
+
+    nominal = _mapping(data.get("nominal_pose", {"position": [0, 0, 0], "quaternion": [0, 0, 0, 1]}), "nominal_pose")
+    _reject_unknown(nominal, ("position", "quaternion"), "nominal_pose")
+    nominal_position = _vector(_require(nominal, "position", "nominal_pose"), "nominal_pose.position", 3)
+    nominal_rotation = _rotation(
+        _vector(_require(nominal, "quaternion", "nominal_pose"), "nominal_pose.quaternion", 4),
+        "nominal_pose.quaternion",
+    )
+
+    defaults = _mapping(data.get("axis_defaults", {}), "axis_defaults")
+    _reject_unknown(defaults, AXIS_NAMES, "axis_defaults")
+    positioner_list = _require(data, "positioners", "<root>")
+    if not isinstance(positioner_list, list) or len(positioner_list) != 4:
+        raise ConfigError(f"positioners: expected a list of 4 positioners, got {positioner_list!r}")
+    positioners = []
+    for index, entry in enumerate(positioner_list):
+        key = f"positioners[{index}]"
+        entry = _mapping(entry, key)
+        _reject_unknown(entry, ("name", "ball_joint", "axes"), key)
+        name = _require(entry, "name", key)
+        expected_name = f"positioner_{index + 1}"
+        if name != expected_name:
+            raise ConfigError(f"{key}.name: expected {expected_name!r} (joints are named positioner_<i>_<axis>), got {name!r}")
+        overrides = _mapping(entry.get("axes", {}), f"{key}.axes")
+        _reject_unknown(overrides, AXIS_NAMES, f"{key}.axes")
+        axes = []
+        for axis in AXIS_NAMES:
+            fields = {**_mapping(defaults.get(axis, {}), f"axis_defaults.{axis}"), **_mapping(overrides.get(axis, {}), f"{key}.axes.{axis}")}
+            axes.append(_axis_limits(fields, f"{key}.axes.{axis}"))
+        ball_joint = _vector(_require(entry, "ball_joint", key), f"{key}.ball_joint", 3)
+        positioners.append(Positioner(name=name, ball_joint=ball_joint, axes=tuple(axes)))
+
+    ball_joints = np.array([p.ball_joint for p in positioners])
+    distances = np.linalg.norm(ball_joints[:, None, :] - ball_joints[None, :, :], axis=-1)
+    closest = distances[~np.eye(4, dtype=bool)].min()
+    if closest < 1e-3:
+        raise ConfigError(f"positioners: two ball joints closer than 1 mm ({closest:.3g} m)")
+    centred = ball_joints - ball_joints.mean(axis=0)
+    if np.linalg.matrix_rank(centred, tol=1e-6) < 2:
+        raise ConfigError("positioners: ball joints are collinear; the part's rotation about that line is not controlled")
+    return SystemModel(
+        part_mass=mass,
+        part_inertia=inertia,
+        gravity=gravity,
+        positioners=tuple(positioners),
+        nominal_position=nominal_position,
+        nominal_rotation=nominal_rotation,
+    )
+
+
+def load_model(path: str | Path) -> SystemModel:
+    """Read a system YAML file; raises ConfigError with the file name and the offending key."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read ({error.strerror})") from error
+    except yaml.YAMLError as error:
+        raise ConfigError(f"{path}: not valid YAML ({error})") from error
+    try:
+        return model_from_dict(data)
+    except ConfigError as error:
+        raise ConfigError(f"{path}: {error}") from error
+
+
+def default_model_path() -> Path:
+    """The shipped fuselage-section system file, from the package's share directory."""
+    from ament_index_python.packages import get_package_share_directory
+
+    return Path(get_package_share_directory("merging_planner_node")) / "config" / "fuselage_section.yaml"

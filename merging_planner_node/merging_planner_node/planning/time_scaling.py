@@ -1,0 +1,115 @@
+"""Rest-to-rest scalar time scalings s(t) from 0 to 1: the paper's quintic and a time-optimal jerk-limited S-curve.
+
+evaluate(t) returns (s, s_dot, s_ddot, s_dddot) for t in [0, duration]; outside, the end state at rest.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class QuinticScaling:
+    """u(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, tau = t / duration (Du & Zou eq. 19)."""
+
+    duration: float
+
+    # Peaks per unit tau of |u'|, |u''|, |u'''|.
+    PEAK_FIRST = 1.875
+    PEAK_SECOND = 10.0 / math.sqrt(3.0)
+    PEAK_THIRD = 60.0
+
+    @staticmethod
+    def unit(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """u and its first three derivatives with respect to tau."""
+        tau = np.clip(tau, 0.0, 1.0)
+        u = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+        u1 = 30.0 * tau**2 * (1.0 - tau) ** 2
+        u2 = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
+        u3 = 60.0 * (1.0 - 6.0 * tau + 6.0 * tau**2)
+        return u, u1, u2, u3
+
+    def evaluate(self, t: np.ndarray):
+        t = np.asarray(t, dtype=float)
+        u, u1, u2, u3 = self.unit(t / self.duration)
+        inside = (t >= 0.0) & (t <= self.duration)
+        T = self.duration
+        return u, u1 / T * inside, u2 / T**2 * inside, u3 / T**3 * inside
+
+
+@dataclass(frozen=True)
+class SCurveScaling:
+    """Time-optimal rest-to-rest motion of s over [0, 1] with |s_dot| <= v, |s_ddot| <= a, |s_dddot| <= j.
+
+    Seven phases of constant jerk (+j, 0, -j, 0, -j, 0, +j); the closed form of the minimum time.
+    time_scale >= 1 slows the same profile down uniformly (t -> t / time_scale).
+    """
+
+    v_max: float
+    a_max: float
+    j_max: float
+    time_scale: float = 1.0
+
+    def __post_init__(self):
+        v, a, j = self.v_max, self.a_max, self.j_max
+        if v * j < a * a:
+            a = math.sqrt(v * j)
+        accel_time = v / a + a / j
+        if v * accel_time < 1.0:
+            peak_velocity, peak_acceleration = v, a
+        else:
+            # The velocity limit is not reached: the peak velocity solves v T_acc(v) = 1.
+            a = self.a_max
+            peak_velocity = 0.5 * a * (-a / j + math.sqrt((a / j) ** 2 + 4.0 / a))
+            peak_acceleration = a
+            if peak_velocity * j < a * a:
+                peak_velocity = (j / 4.0) ** (1.0 / 3.0)
+                peak_acceleration = math.sqrt(peak_velocity * j)
+        jerk_time = peak_acceleration / j
+        constant_acceleration_time = peak_velocity / peak_acceleration - jerk_time
+        accel_time = 2.0 * jerk_time + constant_acceleration_time
+        cruise_time = max(0.0, (1.0 - peak_velocity * accel_time) / peak_velocity)
+        durations = np.array(
+            [jerk_time, constant_acceleration_time, jerk_time, cruise_time, jerk_time, constant_acceleration_time, jerk_time]
+        )
+        jerks = np.array([j, 0.0, -j, 0.0, -j, 0.0, j])
+        states = np.zeros((8, 3))  # s, s_dot, s_ddot at each phase boundary
+        for k, (tau, jerk) in enumerate(zip(durations, jerks, strict=True)):
+            s, sd, sdd = states[k]
+            states[k + 1] = (
+                s + sd * tau + sdd * tau**2 / 2.0 + jerk * tau**3 / 6.0,
+                sd + sdd * tau + jerk * tau**2 / 2.0,
+                sdd + jerk * tau,
+            )
+        object.__setattr__(self, "_durations", durations)
+        object.__setattr__(self, "_jerks", jerks)
+        object.__setattr__(self, "_starts", np.concatenate([[0.0], np.cumsum(durations)]))
+        object.__setattr__(self, "_states", states)
+        object.__setattr__(self, "peak_velocity", peak_velocity)
+        object.__setattr__(self, "peak_acceleration", peak_acceleration)
+
+    @property
+    def unscaled_duration(self) -> float:
+        return float(self._starts[-1])
+
+    @property
+    def duration(self) -> float:
+        return self.unscaled_duration * self.time_scale
+
+    def evaluate(self, t: np.ndarray):
+        t = np.asarray(t, dtype=float)
+        k = self.time_scale
+        local = np.clip(t / k, 0.0, self.unscaled_duration)
+        phase = np.clip(np.searchsorted(self._starts, local, side="right") - 1, 0, 6)
+        tau = local - self._starts[phase]
+        s0, sd0, sdd0 = self._states[phase].T
+        jerk = self._jerks[phase]
+        s = s0 + sd0 * tau + sdd0 * tau**2 / 2.0 + jerk * tau**3 / 6.0
+        sd = sd0 + sdd0 * tau + jerk * tau**2 / 2.0
+        sdd = sdd0 + jerk * tau
+        inside = (t >= 0.0) & (t < self.duration)
+        s = np.where(t >= self.duration, 1.0, s)
+        return s, sd / k * inside, sdd / k**2 * inside, jerk / k**3 * inside

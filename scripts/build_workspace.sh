@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Build every workspace package with colcon against the project venv.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+# shellcheck disable=SC1091
+source .venv/bin/activate
+export AMENT_PREFIX_PATH="$root/.venv" CMAKE_PREFIX_PATH="$root/.venv"
+colcon --log-base log build --symlink-install \
+  --base-paths merging_interfaces merging_planner_node merging_axis_driver merging_sim merging_bringup \
+  --event-handlers console_cohesion- summary+ \
+  --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$root/.venv/bin/python"
