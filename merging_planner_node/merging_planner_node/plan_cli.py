@@ -1,0 +1,92 @@
+"""merging-plan: plan a merge offline from a system YAML and print/write the verified plan (no ROS needed)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .planning.errors import PlanningError
+from .planning.plan_export import summary_text, to_csv, to_json
+from .planning.planner import PROFILES, MergeSpec, plan_merge
+from .planning.pose import Pose, parse_mm_zxz_deg
+from .planning.system_model import ConfigError, default_model_path, load_model
+
+
+def _si_pose(text: str, name: str) -> Pose:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError as error:
+        raise PlanningError(1, f"{name}: expected X,Y,Z,QX,QY,QZ,QW numbers, got {text!r}") from error
+    if len(values) != 7:
+        raise PlanningError(1, f"{name}: expected 7 numbers X,Y,Z (m),QX,QY,QZ,QW, got {len(values)}")
+    return Pose.from_position_quaternion(values[:3], values[3:], name)
+
+
+def _axis(text: str) -> np.ndarray:
+    named = {"x": [1, 0, 0], "-x": [-1, 0, 0], "y": [0, 1, 0], "-y": [0, -1, 0], "z": [0, 0, 1], "-z": [0, 0, -1]}
+    if text.lower() in named:
+        return np.array(named[text.lower()], dtype=float)
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(f"docking axis: expected x|y|z|-x|-y|-z or DX,DY,DZ, got {text!r}") from error
+    if len(values) != 3:
+        raise argparse.ArgumentTypeError(f"docking axis: expected 3 components, got {text!r}")
+    return np.array(values)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="merging-plan",
+        description="Plan the alignment (and docking) of the part and verify it. Poses: position in mm and the "
+        "paper's ZXZ Euler angles PSI,THETA,PHI in degrees, R = Rz(psi) Rx(theta) Rz(phi); or with --si, position "
+        "in m and a unit quaternion QX,QY,QZ,QW. Output files are SI (m, m/s, m/s^2, N).",
+    )
+    parser.add_argument("--config", type=Path, help="system YAML (default: the shipped fuselage_section.yaml)")
+    parser.add_argument("--initial", default="0,0,0,0,0,0", help="X,Y,Z mm,PSI,THETA,PHI deg (default nominal pose)")
+    parser.add_argument("--target", default="0,0,0,0,0,0", help="X,Y,Z mm,PSI,THETA,PHI deg (default nominal pose)")
+    parser.add_argument("--si", action="store_true", help="--initial/--target are X,Y,Z m,QX,QY,QZ,QW")
+    parser.add_argument("--profile", choices=PROFILES, default="time_optimal")
+    parser.add_argument("--duration", type=float, default=0.0, help="alignment duration in s (0 = shortest feasible)")
+    parser.add_argument("--standoff", type=float, default=0.0, help="docking standoff distance in mm (0 = single phase)")
+    parser.add_argument("--docking-axis", type=_axis, default=np.array([1.0, 0.0, 0.0]), help="x|y|z|-x|-y|-z or DX,DY,DZ")
+    parser.add_argument("--creep-speed", type=float, default=1.0, help="docking speed of the part in mm/s")
+    parser.add_argument("--format", choices=("csv", "json"), default="csv")
+    parser.add_argument("--output", type=Path, help="file for the sampled plan (default: summary only)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        model = load_model(args.config or default_model_path())
+        parse = _si_pose if args.si else parse_mm_zxz_deg
+        spec = MergeSpec(
+            initial=parse(args.initial, "--initial"),
+            target=parse(args.target, "--target"),
+            profile=args.profile,
+            duration=args.duration,
+            standoff_distance=args.standoff * 1e-3,
+            docking_axis=args.docking_axis,
+            creep_speed=args.creep_speed * 1e-3,
+        )
+        verified = plan_merge(model, spec)
+    except ConfigError as error:
+        print(f"merging-plan: configuration error: {error}", file=sys.stderr)
+        return 2
+    except PlanningError as error:
+        print(f"merging-plan: cannot plan (error {int(error.code)}): {error.message}", file=sys.stderr)
+        return 1
+    if args.output:
+        args.output.write_text(to_csv(verified) if args.format == "csv" else to_json(verified))
+    print(summary_text(verified))
+    if args.output:
+        print(f"plan written to {args.output} ({args.format}, SI units)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

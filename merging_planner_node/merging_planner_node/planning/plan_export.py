@@ -1,0 +1,108 @@
+"""Plan output for people and scripts: CSV/JSON samples (SI) and a text summary (mm, deg labelled)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+
+import numpy as np
+
+from .planner import VerifiedPlan
+
+QUANTITIES = ("pos", "vel", "acc", "force")
+
+
+def sample_columns(verified: VerifiedPlan) -> tuple[list[str], np.ndarray]:
+    """Header t, <joint>_pos, _vel, _acc, _force for every joint; rows at the verification samples (SI)."""
+    samples = verified.report.samples
+    names = verified.plan.model.joint_names
+    header = ["t"] + [f"{joint}_{quantity}" for joint in names for quantity in QUANTITIES]
+    stacked = np.stack([samples.axis_position, samples.axis_velocity, samples.axis_acceleration, samples.axis_force], -1)
+    return header, np.column_stack([samples.time, stacked.reshape(len(samples.time), -1)])
+
+
+def to_csv(verified: VerifiedPlan) -> str:
+    header, rows = sample_columns(verified)
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    writer.writerows([[repr(float(v)) for v in row] for row in rows])
+    return buffer.getvalue()
+
+
+def summary_dict(verified: VerifiedPlan) -> dict:
+    plan, report, model = verified.plan, verified.report, verified.plan.model
+    peaks = report.peaks
+    limits = {name: model.axis_limit(name) for name in ("v_max", "a_max", "j_max", "f_max", "stroke_min", "stroke_max")}
+    axes = {}
+    for k, joint in enumerate(model.joint_names):
+        axes[joint] = {
+            "min_position": peaks.min_position[k],
+            "max_position": peaks.max_position[k],
+            "stroke": [limits["stroke_min"][k], limits["stroke_max"][k]],
+            "peak_velocity": peaks.velocity[k],
+            "velocity_limit": limits["v_max"][k],
+            "peak_acceleration": peaks.acceleration[k],
+            "acceleration_limit": limits["a_max"][k],
+            "peak_jerk": peaks.jerk[k],
+            "jerk_limit": limits["j_max"][k],
+            "peak_force": peaks.force[k],
+            "force_limit": limits["f_max"][k],
+        }
+    return {
+        "profile": plan.profile,
+        "duration": plan.duration,
+        "alignment_duration": plan.phase_duration("align"),
+        "docking_duration": plan.phase_duration("dock"),
+        "verification": {
+            "passed": True,
+            "sample_rate": report.sample_rate,
+            "samples": report.sample_count,
+            "final_position_error": report.final_position_error,
+            "final_orientation_error": report.final_orientation_error,
+            "max_ball_joint_distance_error": report.max_distance_error,
+        },
+        "axes": {joint: {key: _plain(value) for key, value in fields.items()} for joint, fields in axes.items()},
+    }
+
+
+def _plain(value):
+    return [float(v) for v in value] if isinstance(value, list) else float(value)
+
+
+def to_json(verified: VerifiedPlan) -> str:
+    header, rows = sample_columns(verified)
+    document = summary_dict(verified)
+    document["samples"] = {name: rows[:, k].tolist() for k, name in enumerate(header)}
+    return json.dumps(document)
+
+
+def summary_text(verified: VerifiedPlan) -> str:
+    """Human-readable table: positions in mm, velocities in mm/s, forces in N; margins in % of the limit."""
+    summary = summary_dict(verified)
+    lines = [
+        f"profile {summary['profile']}: duration {summary['duration']:.3f} s "
+        f"(align {summary['alignment_duration']:.3f} s, dock {summary['docking_duration']:.3f} s)",
+        f"{'axis':<16}{'travel mm':>20}{'v mm/s':>9}{'lim':>6}{'a mm/s2':>9}{'j mm/s3':>9}{'F N':>10}{'lim N':>8}{'margin':>8}",
+    ]
+    for joint, axis in summary["axes"].items():
+        margin = min(
+            1.0 - axis["peak_velocity"] / axis["velocity_limit"],
+            1.0 - axis["peak_acceleration"] / axis["acceleration_limit"],
+            1.0 - axis["peak_jerk"] / axis["jerk_limit"],
+            1.0 - axis["peak_force"] / axis["force_limit"],
+        )
+        lines.append(
+            f"{joint:<16}{axis['min_position'] * 1e3:>9.3f} ..{axis['max_position'] * 1e3:>8.3f}"
+            f"{axis['peak_velocity'] * 1e3:>9.3f}{axis['velocity_limit'] * 1e3:>6.1f}"
+            f"{axis['peak_acceleration'] * 1e3:>9.3f}{axis['peak_jerk'] * 1e3:>9.3f}"
+            f"{axis['peak_force']:>10.1f}{axis['force_limit']:>8.0f}{margin * 100:>7.2f}%"
+        )
+    verification = summary["verification"]
+    lines.append(
+        f"verification passed: {verification['samples']} samples at {verification['sample_rate']:.0f} Hz, "
+        f"final pose error {verification['final_position_error']:.2e} m / {verification['final_orientation_error']:.2e} rad, "
+        f"ball-joint distance error {verification['max_ball_joint_distance_error']:.2e} m"
+    )
+    return "\n".join(lines)
