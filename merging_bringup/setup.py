@@ -20,8 +20,6 @@ setup(
     description="Bring-up, recording, reporting and operator command line of the merging system.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [
-
-        ],
+        "console_scripts": [],
     },
 )

@@ -20,8 +20,6 @@ setup(
     description="Simulated part: a compliant rigid body held by four ball joints, publishing its pose and the ball-joint forces.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [
-
-        ],
+        "console_scripts": [],
     },
 )

@@ -51,8 +51,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--si", action="store_true", help="--initial/--target are X,Y,Z m,QX,QY,QZ,QW")
     parser.add_argument("--profile", choices=PROFILES, default="time_optimal")
     parser.add_argument("--duration", type=float, default=0.0, help="alignment duration in s (0 = shortest feasible)")
-    parser.add_argument("--standoff", type=float, default=0.0, help="docking standoff distance in mm (0 = single phase)")
-    parser.add_argument("--docking-axis", type=_axis, default=np.array([1.0, 0.0, 0.0]), help="x|y|z|-x|-y|-z or DX,DY,DZ")
+    parser.add_argument(
+        "--standoff", type=float, default=0.0, help="docking standoff distance in mm (0 = single phase)"
+    )
+    parser.add_argument(
+        "--docking-axis", type=_axis, default=np.array([1.0, 0.0, 0.0]), help="x|y|z|-x|-y|-z or DX,DY,DZ"
+    )
     parser.add_argument("--creep-speed", type=float, default=1.0, help="docking speed of the part in mm/s")
     parser.add_argument("--format", choices=("csv", "json"), default="csv")
     parser.add_argument("--output", type=Path, help="file for the sampled plan (default: summary only)")

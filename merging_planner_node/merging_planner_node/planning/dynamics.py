@@ -12,13 +12,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .kinematics import skew
+from .kinematics import lever_arms, skew
 from .system_model import SystemModel
 
 
 def structure_matrix(model: SystemModel, rotations: Rotation) -> np.ndarray:
     """(n, 6, 12) W for each attitude."""
-    arms = np.stack([rotations.apply(r) for r in model.ball_joints], axis=1).reshape(-1, 4, 3)
+    arms = lever_arms(model, rotations)
     n = arms.shape[0]
     matrix = np.zeros((n, 6, 12))
     for i in range(4):
@@ -52,7 +52,7 @@ def generalized_wrench(
     alpha = np.atleast_2d(angular_acceleration)
     matrices = rotations.as_matrix().reshape(-1, 3, 3)
     inertia = matrices @ model.part_inertia @ matrices.transpose(0, 2, 1)
-    arms = np.stack([rotations.apply(r) for r in model.ball_joints], axis=1).reshape(-1, 4, 3)
+    arms = lever_arms(model, rotations)
     loads = slider_loads(model, axis_accelerations, gravity)
     force = model.part_mass * com_acceleration + loads.sum(axis=1)
     if gravity:

@@ -39,7 +39,9 @@ def distribute_forces(
     """
     weights = np.ones(12) if weights is None else np.asarray(weights, dtype=float)
     if np.any(weights <= 0.0) or not np.all(np.isfinite(weights)):
-        raise PlanningError(ErrorCode.INFEASIBLE_LIMITS, f"force weights must be finite and > 0, got {weights.tolist()}")
+        raise PlanningError(
+            ErrorCode.INFEASIBLE_LIMITS, f"force weights must be finite and > 0, got {weights.tolist()}"
+        )
     limits = np.asarray(force_limits, dtype=float)
     solution = qpsolvers.solve_qp(
         P=sparse.diags(2.0 * weights, format="csc"),

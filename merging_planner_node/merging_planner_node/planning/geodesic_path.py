@@ -75,7 +75,9 @@ class GeodesicPath:
 
         position = self.ball_joints(s).reshape(n, 12) - self.model.axis_bases.reshape(12)
         first = rotated(self._arm_derivatives[0]) + np.tile(self.translation, 4)
-        return AxisPathDerivatives(position, first, rotated(self._arm_derivatives[1]), rotated(self._arm_derivatives[2]))
+        return AxisPathDerivatives(
+            position, first, rotated(self._arm_derivatives[1]), rotated(self._arm_derivatives[2])
+        )
 
     def derivative_bounds(self, samples: int = 513) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(12,) upper bounds of |q'|, |q''|, |q'''| over all s in [0, 1] (grid maxima plus the Lipschitz gap)."""

@@ -26,6 +26,11 @@ def skew(vector: np.ndarray) -> np.ndarray:
     )
 
 
+def lever_arms(model: SystemModel, rotations: Rotation) -> np.ndarray:
+    """(n, 4, 3) world vectors from the CoM to each ball joint, m, for one or a stack of attitudes."""
+    return np.einsum("nij,kj->nki", rotations.as_matrix().reshape(-1, 3, 3), model.ball_joints)
+
+
 def ball_joint_positions(model: SystemModel, pose: Pose) -> np.ndarray:
     """(4, 3) ball-joint centres in the world frame, m (eq. 1)."""
     return pose.rotation.apply(model.ball_joints) + pose.position

@@ -18,7 +18,9 @@ def sample_columns(verified: VerifiedPlan) -> tuple[list[str], np.ndarray]:
     samples = verified.report.samples
     names = verified.plan.model.joint_names
     header = ["t"] + [f"{joint}_{quantity}" for joint in names for quantity in QUANTITIES]
-    stacked = np.stack([samples.axis_position, samples.axis_velocity, samples.axis_acceleration, samples.axis_force], -1)
+    stacked = np.stack(
+        [samples.axis_position, samples.axis_velocity, samples.axis_acceleration, samples.axis_force], -1
+    )
     return header, np.column_stack([samples.time, stacked.reshape(len(samples.time), -1)])
 
 

@@ -65,7 +65,9 @@ def force_terms(model: SystemModel, path: GeodesicPath, s: np.ndarray) -> ForceT
     zeros = np.zeros_like(direction)
     n = len(s)
     static = generalized_wrench(model, rotations, zeros, zeros, zeros, np.zeros((n, 12)))
-    accel = generalized_wrench(model, rotations, np.tile(path.translation, (n, 1)), zeros, direction, d.first, gravity=False)
+    accel = generalized_wrench(
+        model, rotations, np.tile(path.translation, (n, 1)), zeros, direction, d.first, gravity=False
+    )
     velocity = generalized_wrench(model, rotations, zeros, direction, zeros, d.second, gravity=False)
     return ForceTerms(*(min_norm_axis_forces(structure, w) for w in (static, accel, velocity)))
 
@@ -115,7 +117,9 @@ def time_optimal_scaling(model: SystemModel, path: GeodesicPath, velocity_cap: f
         if sdd > 0.0 and sddd > 0.0:
             return SCurveScaling(sd, sdd, sddd)
         sd *= 0.5
-    raise PlanningError(ErrorCode.INFEASIBLE_LIMITS, "no time scaling satisfies the acceleration, jerk and force limits")
+    raise PlanningError(
+        ErrorCode.INFEASIBLE_LIMITS, "no time scaling satisfies the acceleration, jerk and force limits"
+    )
 
 
 @dataclass(frozen=True)
@@ -209,21 +213,28 @@ def _validate(spec: MergeSpec) -> np.ndarray | None:
     if spec.profile not in PROFILES:
         raise PlanningError(ErrorCode.UNKNOWN_PROFILE, f"unknown profile {spec.profile!r}; known: {list(PROFILES)}")
     if not math.isfinite(spec.duration) or spec.duration < 0.0:
-        raise PlanningError(ErrorCode.INVALID_DURATION, f"duration must be finite and >= 0 s (0 = shortest), got {spec.duration}")
+        raise PlanningError(
+            ErrorCode.INVALID_DURATION, f"duration must be finite and >= 0 s (0 = shortest), got {spec.duration}"
+        )
     for name, pose in (("initial_pose", spec.initial), ("target_pose", spec.target)):
         Pose.from_position_quaternion(pose.position, pose.rotation.as_quat(), name)
     if not math.isfinite(spec.standoff_distance) or spec.standoff_distance < 0.0:
         raise PlanningError(
-            ErrorCode.INVALID_DOCKING, f"docking standoff distance must be finite and >= 0 m, got {spec.standoff_distance}"
+            ErrorCode.INVALID_DOCKING,
+            f"docking standoff distance must be finite and >= 0 m, got {spec.standoff_distance}",
         )
     if spec.standoff_distance == 0.0:
         return None
     axis = np.asarray(spec.docking_axis, dtype=float)
     norm = float(np.linalg.norm(axis)) if axis.shape == (3,) and np.all(np.isfinite(axis)) else math.nan
     if not norm > 1e-9:
-        raise PlanningError(ErrorCode.INVALID_DOCKING, f"docking axis must be a finite non-zero vector, got {axis.tolist()}")
+        raise PlanningError(
+            ErrorCode.INVALID_DOCKING, f"docking axis must be a finite non-zero vector, got {axis.tolist()}"
+        )
     if not math.isfinite(spec.creep_speed) or spec.creep_speed <= 0.0:
-        raise PlanningError(ErrorCode.INVALID_DOCKING, f"docking creep speed must be finite and > 0 m/s, got {spec.creep_speed}")
+        raise PlanningError(
+            ErrorCode.INVALID_DOCKING, f"docking creep speed must be finite and > 0 m/s, got {spec.creep_speed}"
+        )
     return axis / norm
 
 
@@ -241,7 +252,9 @@ def plan_merge(model: SystemModel, spec: MergeSpec, verification_rate: float = 1
         segments.append(PlanSegment("align", alignment, _alignment_scaling(model, alignment, spec), start))
         start = segments[-1].end_time
     elif spec.duration > 0.0:
-        raise PlanningError(ErrorCode.INVALID_DURATION, "a duration was requested but the part is already at the standoff pose")
+        raise PlanningError(
+            ErrorCode.INVALID_DURATION, "a duration was requested but the part is already at the standoff pose"
+        )
     if docking_axis is not None:
         docking = GeodesicPath(model, standoff, spec.target)
         _check_stroke(model, docking)
@@ -249,7 +262,8 @@ def plan_merge(model: SystemModel, spec: MergeSpec, verification_rate: float = 1
         segments.append(PlanSegment("dock", docking, time_optimal_scaling(model, docking, velocity_cap=cap), start))
     if not segments:
         raise PlanningError(
-            ErrorCode.INVALID_POSE, f"initial and target pose coincide within {ZERO_MOTION:g} m and rad: nothing to move"
+            ErrorCode.INVALID_POSE,
+            f"initial and target pose coincide within {ZERO_MOTION:g} m and rad: nothing to move",
         )
     plan = Plan(model, spec.profile, tuple(segments))
     return VerifiedPlan(plan, verify_plan(plan, verification_rate), standoff)

@@ -34,9 +34,13 @@ class Pose:
         position = np.asarray(position, dtype=float)
         quaternion = np.asarray(quaternion_xyzw, dtype=float)
         if position.shape != (3,) or not np.all(np.isfinite(position)):
-            raise PlanningError(ErrorCode.INVALID_POSE, f"{name}.position must be 3 finite numbers (m), got {position.tolist()}")
+            raise PlanningError(
+                ErrorCode.INVALID_POSE, f"{name}.position must be 3 finite numbers (m), got {position.tolist()}"
+            )
         if quaternion.shape != (4,) or not np.all(np.isfinite(quaternion)):
-            raise PlanningError(ErrorCode.INVALID_POSE, f"{name}.orientation must be 4 finite numbers, got {quaternion.tolist()}")
+            raise PlanningError(
+                ErrorCode.INVALID_POSE, f"{name}.orientation must be 4 finite numbers, got {quaternion.tolist()}"
+            )
         norm = float(np.linalg.norm(quaternion))
         if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
             raise PlanningError(
@@ -80,7 +84,11 @@ def parse_mm_zxz_deg(text: str, name: str) -> Pose:
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError as error:
-        raise PlanningError(ErrorCode.INVALID_POSE, f"{name}: expected X,Y,Z,PSI,THETA,PHI numbers, got {text!r}") from error
+        raise PlanningError(
+            ErrorCode.INVALID_POSE, f"{name}: expected X,Y,Z,PSI,THETA,PHI numbers, got {text!r}"
+        ) from error
     if len(values) != 6 or not all(math.isfinite(v) for v in values):
-        raise PlanningError(ErrorCode.INVALID_POSE, f"{name}: expected 6 finite numbers X,Y,Z (mm),PSI,THETA,PHI (deg), got {text!r}")
+        raise PlanningError(
+            ErrorCode.INVALID_POSE, f"{name}: expected 6 finite numbers X,Y,Z (mm),PSI,THETA,PHI (deg), got {text!r}"
+        )
     return Pose.from_zxz(np.array(values[:3]) * 1e-3, *np.radians(values[3:]))

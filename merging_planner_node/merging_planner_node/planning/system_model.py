@@ -184,12 +184,17 @@ def model_from_dict(data: dict) -> SystemModel:
         name = _require(entry, "name", key)
         expected_name = f"positioner_{index + 1}"
         if name != expected_name:
-            raise ConfigError(f"{key}.name: expected {expected_name!r} (joints are named positioner_<i>_<axis>), got {name!r}")
+            raise ConfigError(
+                f"{key}.name: expected {expected_name!r} (joints are named positioner_<i>_<axis>), got {name!r}"
+            )
         overrides = _mapping(entry.get("axes", {}), f"{key}.axes")
         _reject_unknown(overrides, AXIS_NAMES, f"{key}.axes")
         axes = []
         for axis in AXIS_NAMES:
-            fields = {**_mapping(defaults.get(axis, {}), f"axis_defaults.{axis}"), **_mapping(overrides.get(axis, {}), f"{key}.axes.{axis}")}
+            fields = {
+                **_mapping(defaults.get(axis, {}), f"axis_defaults.{axis}"),
+                **_mapping(overrides.get(axis, {}), f"{key}.axes.{axis}"),
+            }
             axes.append(_axis_limits(fields, f"{key}.axes.{axis}"))
         ball_joint = _vector(_require(entry, "ball_joint", key), f"{key}.ball_joint", 3)
         positioners.append(Positioner(name=name, ball_joint=ball_joint, axes=tuple(axes)))
@@ -201,7 +206,9 @@ def model_from_dict(data: dict) -> SystemModel:
         raise ConfigError(f"positioners: two ball joints closer than 1 mm ({closest:.3g} m)")
     centred = ball_joints - ball_joints.mean(axis=0)
     if np.linalg.matrix_rank(centred, tol=1e-6) < 2:
-        raise ConfigError("positioners: ball joints are collinear; the part's rotation about that line is not controlled")
+        raise ConfigError(
+            "positioners: ball joints are collinear; the part's rotation about that line is not controlled"
+        )
     return SystemModel(
         part_mass=mass,
         part_inertia=inertia,

@@ -36,8 +36,8 @@ class QuinticScaling:
         t = np.asarray(t, dtype=float)
         u, u1, u2, u3 = self.unit(t / self.duration)
         inside = (t >= 0.0) & (t <= self.duration)
-        T = self.duration
-        return u, u1 / T * inside, u2 / T**2 * inside, u3 / T**3 * inside
+        duration = self.duration
+        return u, u1 / duration * inside, u2 / duration**2 * inside, u3 / duration**3 * inside
 
 
 @dataclass(frozen=True)
@@ -73,7 +73,15 @@ class SCurveScaling:
         accel_time = 2.0 * jerk_time + constant_acceleration_time
         cruise_time = max(0.0, (1.0 - peak_velocity * accel_time) / peak_velocity)
         durations = np.array(
-            [jerk_time, constant_acceleration_time, jerk_time, cruise_time, jerk_time, constant_acceleration_time, jerk_time]
+            [
+                jerk_time,
+                constant_acceleration_time,
+                jerk_time,
+                cruise_time,
+                jerk_time,
+                constant_acceleration_time,
+                jerk_time,
+            ]
         )
         jerks = np.array([j, 0.0, -j, 0.0, -j, 0.0, j])
         states = np.zeros((8, 3))  # s, s_dot, s_ddot at each phase boundary

@@ -107,4 +107,6 @@ def verify_plan(plan: Plan, rate: float = 1000.0) -> VerificationReport:
         jerk=np.abs(samples.axis_jerk).max(axis=0),
         force=np.abs(samples.axis_force).max(axis=0),
     )
-    return VerificationReport(rate, len(times), peaks, position_error, orientation_error, float(distance_error.max()), samples)
+    return VerificationReport(
+        rate, len(times), peaks, position_error, orientation_error, float(distance_error.max()), samples
+    )
