@@ -23,7 +23,7 @@ rotvec = st.tuples(*[st.floats(-0.05, 0.05)] * 3).map(np.array)
 
 
 def random_state(model, rv, a, w, alpha, qdd_scale):
-    rotation = Rotation.from_rotvec(rv)
+    rotation = Rotation.from_rotvec(rv).as_matrix()
     qdd = np.tile(a, 4) * qdd_scale
     wrench = generalized_wrench(model, rotation, a * 0.01, w * 0.01, alpha * 0.001, qdd * 0.01)
     return rotation, structure_matrix(model, rotation), wrench
@@ -41,7 +41,7 @@ def test_min_norm_solution_solves_and_matches_svd_pseudo_inverse(model, rv, a, w
 @settings(max_examples=60, deadline=None)
 @given(rotvec, st.lists(st.floats(-1e4, 1e4), min_size=12, max_size=12).map(np.array))
 def test_null_space_forces_leave_the_wrench_unchanged(model, rv, epsilon):
-    structure = structure_matrix(model, Rotation.from_rotvec(rv))[0]
+    structure = structure_matrix(model, Rotation.from_rotvec(rv).as_matrix())[0]
     internal = null_space_projector(structure) @ epsilon
     assert np.abs(structure @ internal).max() < 1e-7
     basis = null_space_basis(structure)
@@ -52,12 +52,12 @@ def test_null_space_forces_leave_the_wrench_unchanged(model, rv, epsilon):
 
 
 def test_paper_left_inverse_does_not_exist(model):
-    structure = structure_matrix(model, Rotation.identity())[0]
+    structure = structure_matrix(model, np.eye(3))[0]
     assert np.linalg.matrix_rank(structure.T @ structure) == 6  # 12 x 12 of rank 6: (W^T W)^-1 is singular
 
 
 def test_static_load_of_the_default_scenario(model):
-    rotation = Rotation.identity()
+    rotation = np.eye(3)
     zero = np.zeros((1, 3))
     wrench = generalized_wrench(model, rotation, zero, zero, zero, np.zeros((1, 12)))
     forces = min_norm_axis_forces(structure_matrix(model, rotation), wrench)[0].reshape(4, 3)
@@ -69,7 +69,7 @@ def test_static_load_of_the_default_scenario(model):
 
 
 def test_coplanar_joints_have_the_table_wobble_mode(model):
-    structure = structure_matrix(model, Rotation.identity())[0]
+    structure = structure_matrix(model, np.eye(3))[0]
     wobble = np.zeros(12)
     wobble[2::3] = [1.0, -1.0, 1.0, -1.0]
     assert np.abs(structure @ wobble).max() < 1e-12
@@ -103,7 +103,7 @@ def test_newton_euler_against_momentum_finite_differences(model, small_correctio
 
 
 def test_bounded_distribution_respects_limits_and_wrench(model):
-    rotation = Rotation.from_rotvec([0.0, 0.0, 0.01])
+    rotation = Rotation.from_rotvec([0.0, 0.0, 0.01]).as_matrix()
     zero = np.zeros((1, 3))
     wrench = generalized_wrench(model, rotation, np.array([[0.05, 0.0, 0.0]]), zero, zero, np.zeros((1, 12)))[0]
     structure = structure_matrix(model, rotation)[0]
@@ -118,9 +118,9 @@ def test_bounded_distribution_respects_limits_and_wrench(model):
 
 
 def test_infeasible_distribution_is_reported(model):
-    structure = structure_matrix(model, Rotation.identity())[0]
+    structure = structure_matrix(model, np.eye(3))[0]
     zero = np.zeros((1, 3))
-    wrench = generalized_wrench(model, Rotation.identity(), zero, zero, zero, np.zeros((1, 12)))[0]
+    wrench = generalized_wrench(model, np.eye(3), zero, zero, zero, np.zeros((1, 12)))[0]
     limits = model.axis_limit("f_max").copy()
     limits[2::3] = 10000.0  # 4 x 10 kN < 53 kN of weight
     with pytest.raises(PlanningError, match="no axis force distribution"):
@@ -131,8 +131,10 @@ def test_paper_objective_optimum_is_the_min_norm_force(model):
     rotation = Rotation.from_rotvec([0.001, -0.002, 0.003])
     twist = np.array([0.01, -0.005, 0.002, 0.0001, 0.0002, -0.0001])
     zero = np.zeros((1, 3))
-    wrench = generalized_wrench(model, rotation, np.array([[0.003, 0.0, 0.0]]), zero, zero, np.zeros((1, 12)))[0]
-    structure = structure_matrix(model, rotation)[0]
+    wrench = generalized_wrench(
+        model, rotation.as_matrix(), np.array([[0.003, 0.0, 0.0]]), zero, zero, np.zeros((1, 12))
+    )[0]
+    structure = structure_matrix(model, rotation.as_matrix())[0]
     for c2 in (0.0, 1.0, 1e6):
         forces, velocities = minimize_paper_objective(
             structure, wrench, twist_jacobian(model, rotation), twist, 1.0, c2

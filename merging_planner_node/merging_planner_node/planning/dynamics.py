@@ -10,15 +10,14 @@ W F = P, its minimum-norm element and its null space are the same.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .kinematics import lever_arms, skew
 from .system_model import SystemModel
 
 
-def structure_matrix(model: SystemModel, rotations: Rotation) -> np.ndarray:
-    """(n, 6, 12) W for each attitude."""
-    arms = lever_arms(model, rotations)
+def structure_matrix(model: SystemModel, rotation_matrices: np.ndarray) -> np.ndarray:
+    """(n, 6, 12) W for (3, 3) or (n, 3, 3) attitude matrices."""
+    arms = lever_arms(model, rotation_matrices)
     n = arms.shape[0]
     matrix = np.zeros((n, 6, 12))
     for i in range(4):
@@ -39,7 +38,7 @@ def slider_loads(model: SystemModel, axis_accelerations: np.ndarray, gravity: bo
 
 def generalized_wrench(
     model: SystemModel,
-    rotations: Rotation,
+    rotation_matrices: np.ndarray,
     com_acceleration: np.ndarray,
     angular_velocity: np.ndarray,
     angular_acceleration: np.ndarray,
@@ -50,26 +49,30 @@ def generalized_wrench(
     com_acceleration = np.atleast_2d(com_acceleration)
     omega = np.atleast_2d(angular_velocity)
     alpha = np.atleast_2d(angular_acceleration)
-    matrices = rotations.as_matrix().reshape(-1, 3, 3)
+    matrices = np.reshape(rotation_matrices, (-1, 3, 3))
     inertia = matrices @ model.part_inertia @ matrices.transpose(0, 2, 1)
-    arms = lever_arms(model, rotations)
+    arms = lever_arms(model, matrices)
     loads = slider_loads(model, axis_accelerations, gravity)
     force = model.part_mass * com_acceleration + loads.sum(axis=1)
     if gravity:
         force = force - model.part_mass * model.gravity
     moment = (
-        np.einsum("nij,nj->ni", inertia, alpha)
-        + np.cross(omega, np.einsum("nij,nj->ni", inertia, omega))
+        (inertia @ alpha[..., None])[..., 0]
+        + np.cross(omega, (inertia @ omega[..., None])[..., 0])
         + np.cross(arms, loads).sum(axis=1)
     )
     return np.concatenate([force, moment], axis=1)
 
 
 def min_norm_axis_forces(structure: np.ndarray, wrench: np.ndarray) -> np.ndarray:
-    """(n, 12) F = W^T (W W^T)^-1 P (eq. 11 with the right pseudo-inverse), through a QR factorisation of W^T."""
-    q, r = np.linalg.qr(np.transpose(structure, (0, 2, 1)))
-    y = np.linalg.solve(np.transpose(r, (0, 2, 1)), wrench[..., None])
-    return (q @ y)[..., 0]
+    """(n, 12) F = W^T (W W^T)^-1 P (eq. 11 with the right pseudo-inverse of the 6 x 12 W).
+
+    Solves the 6 x 6 SPD system (W W^T) y = P by pivoted LU instead of forming an inverse; its condition number is
+    cond(W)^2, about 10 for a cell whose ball joints span a few metres.
+    """
+    transposed = np.transpose(structure, (0, 2, 1))
+    y = np.linalg.solve(structure @ transposed, wrench[..., None])
+    return (transposed @ y)[..., 0]
 
 
 def null_space_basis(structure: np.ndarray) -> np.ndarray:

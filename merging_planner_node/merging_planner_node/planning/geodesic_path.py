@@ -35,10 +35,20 @@ class GeodesicPath:
         self.end = end
         self.translation = end.position - start.position
         self.rotation_vector = (start.rotation.inv() * end.rotation).as_rotvec()
+        self.angle = float(np.linalg.norm(self.rotation_vector))
         generator = skew(self.rotation_vector)
-        arms = model.ball_joints
-        # Part-frame vectors [phi]x^k r_i whose world images give the k-th s-derivative of the rotation part.
-        self._arm_derivatives = [arms @ np.linalg.matrix_power(generator, k).T for k in (1, 2, 3)]
+        unit = generator / self.angle if self.angle > 0.0 else np.zeros((3, 3))
+        start_matrix = start.rotation.as_matrix()
+        # Rodrigues: R(s) = R0 (I + sin(s angle) K + (1 - cos(s angle)) K^2) with K = [phi / angle]x.
+        self._rodrigues = (start_matrix, start_matrix @ unit, start_matrix @ unit @ unit)
+        # Part-frame vectors [phi]x^k r_i whose world images are the k-th s-derivatives of R(s) r_i.
+        self._arm_derivatives = [model.ball_joints @ np.linalg.matrix_power(generator, k).T for k in (1, 2, 3)]
+
+    def rotation_matrices(self, s: np.ndarray) -> np.ndarray:
+        """(n, 3, 3) attitudes R(s)."""
+        angle = np.atleast_1d(s)[:, None, None] * self.angle
+        identity, first, second = self._rodrigues
+        return identity + np.sin(angle) * first + (1.0 - np.cos(angle)) * second
 
     def rotation(self, s: np.ndarray) -> Rotation:
         return self.start.rotation * Rotation.from_rotvec(np.outer(np.atleast_1d(s), self.rotation_vector))
@@ -53,27 +63,20 @@ class GeodesicPath:
         """(n, 3) CoM positions, m."""
         return self.start.position + np.outer(np.atleast_1d(s), self.translation)
 
-    def angular_velocity_direction(self, s: np.ndarray) -> np.ndarray:
-        """(n, 3) world angular velocity per unit s_dot (rad); the angular acceleration is this times s_ddot."""
-        return self.rotation(s).apply(self.rotation_vector)
+    def angular_velocity_direction(self, matrices: np.ndarray) -> np.ndarray:
+        """(n, 3) world angular velocity per unit s_dot (rad) at attitudes R(s); times s_ddot: angular acceleration."""
+        return matrices @ self.rotation_vector
 
-    def ball_joints(self, s: np.ndarray) -> np.ndarray:
-        """(n, 4, 3) ball-joint centres in the world frame, m."""
+    def axis_derivatives(self, s: np.ndarray, matrices: np.ndarray | None = None) -> AxisPathDerivatives:
+        """Axis coordinates and s-derivatives, analytic; matrices = R(s) when the caller has them."""
         s = np.atleast_1d(s)
-        rotations = self.rotation(s)
-        arms = np.stack([rotations.apply(arm) for arm in self.model.ball_joints], axis=1)
-        return arms + self.positions(s)[:, None, :]
-
-    def axis_derivatives(self, s: np.ndarray) -> AxisPathDerivatives:
-        """q(s), q'(s), q''(s), q'''(s) for all 12 axes, analytic."""
-        s = np.atleast_1d(s)
-        rotations = self.rotation(s)
+        matrices = self.rotation_matrices(s) if matrices is None else matrices
         n = len(s)
 
         def rotated(vectors: np.ndarray) -> np.ndarray:
-            return np.stack([rotations.apply(v) for v in vectors], axis=1).reshape(n, 12)
+            return np.swapaxes(matrices @ vectors.T, 1, 2).reshape(n, 12)
 
-        position = self.ball_joints(s).reshape(n, 12) - self.model.axis_bases.reshape(12)
+        position = rotated(self.model.ball_joints) + np.tile(self.positions(s), 4) - self.model.axis_bases.reshape(12)
         first = rotated(self._arm_derivatives[0]) + np.tile(self.translation, 4)
         return AxisPathDerivatives(
             position, first, rotated(self._arm_derivatives[1]), rotated(self._arm_derivatives[2])
@@ -84,9 +87,8 @@ class GeodesicPath:
         grid = np.linspace(0.0, 1.0, samples)
         derivatives = self.axis_derivatives(grid)
         half_step = 0.5 / (samples - 1)
-        angle = float(np.linalg.norm(self.rotation_vector))
         arm = float(np.linalg.norm(self.model.ball_joints, axis=1).max())
-        fourth = angle**4 * arm
+        fourth = self.angle**4 * arm
         d3 = np.abs(derivatives.third).max(axis=0) + fourth * half_step
         d2 = np.abs(derivatives.second).max(axis=0) + d3 * half_step
         d1 = np.abs(derivatives.first).max(axis=0) + d2 * half_step

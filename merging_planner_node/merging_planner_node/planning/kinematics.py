@@ -26,9 +26,9 @@ def skew(vector: np.ndarray) -> np.ndarray:
     )
 
 
-def lever_arms(model: SystemModel, rotations: Rotation) -> np.ndarray:
-    """(n, 4, 3) world vectors from the CoM to each ball joint, m, for one or a stack of attitudes."""
-    return np.einsum("nij,kj->nki", rotations.as_matrix().reshape(-1, 3, 3), model.ball_joints)
+def lever_arms(model: SystemModel, rotation_matrices: np.ndarray) -> np.ndarray:
+    """(n, 4, 3) world vectors from the CoM to each ball joint, m, for (3, 3) or (n, 3, 3) attitude matrices."""
+    return np.swapaxes(np.reshape(rotation_matrices, (-1, 3, 3)) @ model.ball_joints.T, 1, 2)
 
 
 def ball_joint_positions(model: SystemModel, pose: Pose) -> np.ndarray:

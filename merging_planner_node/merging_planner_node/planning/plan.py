@@ -45,13 +45,17 @@ class PlanSamples:
     segment: np.ndarray
     path_parameter: np.ndarray
     com_position: np.ndarray
-    rotation: Rotation
+    rotation_matrix: np.ndarray
     angular_velocity: np.ndarray
     axis_position: np.ndarray
     axis_velocity: np.ndarray
     axis_acceleration: np.ndarray
     axis_jerk: np.ndarray
     axis_force: np.ndarray
+
+    @property
+    def rotation(self) -> Rotation:
+        return Rotation.from_matrix(self.rotation_matrix)
 
 
 @dataclass(frozen=True)
@@ -81,7 +85,7 @@ class Plan:
         index = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(self.segments) - 1)
         n = len(times)
         s_all, p_all, w_all = np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3))
-        quaternions = np.zeros((n, 4))
+        matrices = np.zeros((n, 3, 3))
         q, qd, qdd, qddd, force = (np.zeros((n, 12)) for _ in range(5))
         for k, segment in enumerate(self.segments):
             mask = index == k
@@ -89,12 +93,12 @@ class Plan:
                 continue
             path = segment.path
             s, sd, sdd, sddd = segment.scaling.evaluate(times[mask] - segment.start_time)
-            d = path.axis_derivatives(s)
-            rotations = path.rotation(s)
-            direction = path.angular_velocity_direction(s)
+            rotations = path.rotation_matrices(s)
+            d = path.axis_derivatives(s, rotations)
+            direction = path.angular_velocity_direction(rotations)
             s_all[mask] = s
             p_all[mask] = path.positions(s)
-            quaternions[mask] = rotations.as_quat()
+            matrices[mask] = rotations
             w_all[mask] = direction * sd[:, None]
             q[mask] = d.position
             qd[mask] = d.first * sd[:, None]
@@ -114,7 +118,7 @@ class Plan:
             segment=index,
             path_parameter=s_all,
             com_position=p_all,
-            rotation=Rotation.from_quat(quaternions),
+            rotation_matrix=matrices,
             angular_velocity=w_all,
             axis_position=q,
             axis_velocity=qd,

@@ -58,10 +58,10 @@ class ForceTerms:
 
 
 def force_terms(model: SystemModel, path: GeodesicPath, s: np.ndarray) -> ForceTerms:
-    rotations = path.rotation(s)
+    rotations = path.rotation_matrices(s)
     structure = structure_matrix(model, rotations)
-    d = path.axis_derivatives(s)
-    direction = path.angular_velocity_direction(s)
+    d = path.axis_derivatives(s, rotations)
+    direction = path.angular_velocity_direction(rotations)
     zeros = np.zeros_like(direction)
     n = len(s)
     static = generalized_wrench(model, rotations, zeros, zeros, zeros, np.zeros((n, 12)))
