@@ -20,6 +20,8 @@ setup(
     description="Axis driver for one 3-axis positioner: joint_trajectory_controller semantics over a backend (simulation now, fieldbus later).",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": [
+            "axis_driver_node = merging_axis_driver.axis_driver_node:main",
+        ],
     },
 )

@@ -22,6 +22,7 @@ setup(
     entry_points={
         "console_scripts": [
             "merging-plan = merging_planner_node.plan_cli:main",
+            "planner_node = merging_planner_node.planner_node:main",
         ],
     },
 )

@@ -77,7 +77,7 @@ class Plan:
         return self.segments[-1].path.end
 
     def phase_duration(self, phase: str) -> float:
-        return sum(segment.duration for segment in self.segments if segment.phase == phase)
+        return float(sum(segment.duration for segment in self.segments if segment.phase == phase))
 
     def sample(self, times: np.ndarray) -> PlanSamples:
         times = np.atleast_1d(np.asarray(times, dtype=float))

@@ -1,0 +1,48 @@
+"""Axis backends: where the driver's setpoints go and where the measured state comes from (SI units).
+
+AxisBackend is the interface; SimServoBackend is a simulated servo; a fieldbus backend will implement the same.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from .joint_trajectory import AxisState
+
+
+class AxisBackend(Protocol):
+    def write(self, setpoint: AxisState, period: float) -> None:
+        """Send a position/velocity/acceleration setpoint for the next period (s)."""
+
+    def read(self) -> AxisState:
+        """The measured state of the three axes."""
+
+
+class SimServoBackend:
+    """Three axes, each a position loop with velocity feed-forward: x_ddot = w^2 (x_ref - x) + 2 z w (v_ref - x_dot).
+
+    Without acceleration feed-forward the following error settles at a_ref / w^2 (11 um at 10 mm/s^2, w = 30 rad/s),
+    like a real drive. Integrated exactly per loop period with small sub-steps.
+    """
+
+    def __init__(self, initial_position: np.ndarray, bandwidth: float = 30.0, damping: float = 1.0, substeps: int = 10):
+        self.position = np.array(initial_position, dtype=float)
+        self.velocity = np.zeros(3)
+        self.acceleration = np.zeros(3)
+        self.bandwidth = bandwidth
+        self.damping = damping
+        self.substeps = substeps
+
+    def write(self, setpoint: AxisState, period: float) -> None:
+        h = period / self.substeps
+        w, z = self.bandwidth, self.damping
+        for k in range(self.substeps):
+            reference = setpoint.position + setpoint.velocity * (k * h)
+            self.acceleration = w * w * (reference - self.position) + 2.0 * z * w * (setpoint.velocity - self.velocity)
+            self.velocity = self.velocity + self.acceleration * h
+            self.position = self.position + self.velocity * h
+
+    def read(self) -> AxisState:
+        return AxisState(self.position.copy(), self.velocity.copy(), self.acceleration.copy())

@@ -1,0 +1,108 @@
+"""Conversions between merging_interfaces messages and the ROS-free planning core (SI both sides)."""
+
+from __future__ import annotations
+
+import numpy as np
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import Pose as PoseMsg
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from merging_interfaces.msg import AxisPeak, MergePlan, MergeRequest
+
+from .planning.planner import MergeSpec, VerifiedPlan
+from .planning.pose import Pose
+
+
+def pose_from_msg(msg: PoseMsg, name: str) -> Pose:
+    """Validated pose (finite, unit quaternion) from geometry_msgs/Pose."""
+    p, q = msg.position, msg.orientation
+    return Pose.from_position_quaternion([p.x, p.y, p.z], [q.x, q.y, q.z, q.w], name)
+
+
+def pose_to_msg(pose: Pose) -> PoseMsg:
+    msg = PoseMsg()
+    msg.position.x, msg.position.y, msg.position.z = (float(v) for v in pose.position)
+    x, y, z, w = (float(v) for v in pose.quaternion)
+    msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = x, y, z, w
+    return msg
+
+
+def spec_from_request(request: MergeRequest, initial: Pose) -> MergeSpec:
+    """initial is the request's initial pose or the measured one, chosen by the caller."""
+    axis = request.docking.axis
+    return MergeSpec(
+        initial=initial,
+        target=pose_from_msg(request.target_pose, "target_pose"),
+        profile=request.profile or MergeRequest.PROFILE_TIME_OPTIMAL,
+        duration=float(request.duration),
+        standoff_distance=float(request.docking.standoff_distance),
+        docking_axis=np.array([axis.x, axis.y, axis.z]),
+        creep_speed=float(request.docking.creep_speed),
+    )
+
+
+def duration_msg(seconds: float) -> Duration:
+    nanoseconds = round(seconds * 1e9)
+    return Duration(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def time_msg(nanoseconds: int) -> Time:
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def trajectories(verified: VerifiedPlan, point_period: float, start_time: Time) -> list[JointTrajectory]:
+    """One JointTrajectory per positioner sampled every point_period s (and at every segment end), with positions,
+    velocities and accelerations so that a quintic-interpolating driver reproduces the plan."""
+    plan = verified.plan
+    times = plan.sample_times(1.0 / point_period)
+    samples = plan.sample(times)
+    messages = []
+    for index, positioner in enumerate(plan.model.positioners):
+        columns = slice(3 * index, 3 * index + 3)
+        msg = JointTrajectory()
+        msg.header.stamp = start_time
+        msg.header.frame_id = "world"
+        msg.joint_names = [f"{positioner.name}_{axis}" for axis in "xyz"]
+        for k, t in enumerate(times):
+            point = JointTrajectoryPoint()
+            point.positions = samples.axis_position[k, columns].tolist()
+            point.velocities = samples.axis_velocity[k, columns].tolist()
+            point.accelerations = samples.axis_acceleration[k, columns].tolist()
+            point.effort = samples.axis_force[k, columns].tolist()
+            point.time_from_start = duration_msg(float(t))
+            msg.points.append(point)
+        messages.append(msg)
+    return messages
+
+
+def plan_to_msg(verified: VerifiedPlan, point_period: float, start_time: Time) -> MergePlan:
+    plan, report, model = verified.plan, verified.report, verified.plan.model
+    msg = MergePlan(success=True, error_code=MergePlan.SUCCESS)
+    msg.message = f"{plan.profile} plan of {plan.duration:.3f} s verified at {report.sample_rate:.0f} Hz"
+    msg.trajectories = trajectories(verified, point_period, start_time)
+    msg.start_time = start_time
+    msg.duration = duration_msg(plan.duration)
+    msg.alignment_duration = plan.phase_duration("align")
+    msg.docking_duration = plan.phase_duration("dock")
+    msg.standoff_pose = pose_to_msg(verified.standoff_pose)
+    peaks = report.peaks
+    limits = {name: model.axis_limit(name) for name in ("stroke_min", "stroke_max", "v_max", "a_max", "j_max", "f_max")}
+    for k, joint in enumerate(model.joint_names):
+        msg.axis_peaks.append(
+            AxisPeak(
+                joint_name=joint,
+                min_position=float(peaks.min_position[k]),
+                max_position=float(peaks.max_position[k]),
+                stroke_min=float(limits["stroke_min"][k]),
+                stroke_max=float(limits["stroke_max"][k]),
+                peak_velocity=float(peaks.velocity[k]),
+                velocity_limit=float(limits["v_max"][k]),
+                peak_acceleration=float(peaks.acceleration[k]),
+                acceleration_limit=float(limits["a_max"][k]),
+                peak_jerk=float(peaks.jerk[k]),
+                jerk_limit=float(limits["j_max"][k]),
+                peak_force=float(peaks.force[k]),
+                force_limit=float(limits["f_max"][k]),
+            )
+        )
+    return msg
