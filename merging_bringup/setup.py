@@ -20,6 +20,8 @@ setup(
     description="Bring-up, recording, reporting and operator command line of the merging system.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": [
+            "merging-demo = merging_bringup.demo:main",
+        ],
     },
 )

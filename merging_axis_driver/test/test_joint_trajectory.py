@@ -1,0 +1,76 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from merging_axis_driver.backend import SimServoBackend
+from merging_axis_driver.joint_trajectory import AxisState, RejectedTrajectoryError, accept_trajectory, quintic_hermite
+
+JOINTS = ["positioner_1_x", "positioner_1_y", "positioner_1_z"]
+STROKE = (np.array([-0.15, -0.15, -0.1]), np.array([0.15, 0.15, 0.1]))
+REST = AxisState(np.zeros(3), np.zeros(3), np.zeros(3))
+
+
+def accept(joints=JOINTS, stamp=0.0, times=(0.0, 1.0), positions=None, velocities=None, accelerations=None, now=10.0):
+    positions = positions if positions is not None else [[0.0, 0.0, 0.0], [0.001, 0.0, 0.0]]
+    velocities = velocities if velocities is not None else [[]] * len(times)
+    accelerations = accelerations if accelerations is not None else [[]] * len(times)
+    return accept_trajectory(
+        list(joints), JOINTS, stamp, list(times), positions, velocities, accelerations, now, REST, STROKE
+    )
+
+
+value = st.floats(-1.0, 1.0)
+
+
+@settings(max_examples=50, deadline=None)
+@given(*[st.tuples(value, value, value).map(np.array) for _ in range(6)], st.floats(0.05, 5.0))
+def test_quintic_hermite_meets_both_end_states(p0, v0, a0, p1, v1, a1, h):
+    start, end = AxisState(p0, v0, a0), AxisState(p1, v1, a1)
+    at_start, at_end = quintic_hermite(start, end, h, 0.0), quintic_hermite(start, end, h, h)
+    for got, want in ((at_start, start), (at_end, end)):
+        np.testing.assert_allclose(got.position, want.position, atol=1e-9)
+        np.testing.assert_allclose(got.velocity, want.velocity, atol=1e-9)
+        np.testing.assert_allclose(got.acceleration, want.acceleration, atol=1e-8)
+
+
+def test_stamp_zero_means_now_and_joint_order_is_mapped():
+    trajectory = accept(joints=[JOINTS[1], JOINTS[0], JOINTS[2]], positions=[[0, 0, 0], [0.0, 0.001, 0.0]])
+    assert trajectory.start_time == 10.0
+    np.testing.assert_allclose(trajectory.sample(11.5).position, [0.001, 0.0, 0.0])
+    np.testing.assert_allclose(trajectory.sample(9.0).position, 0.0)
+
+
+@pytest.mark.parametrize(
+    "kwargs, text",
+    [
+        ({"joints": ["a", "b", "c"]}, "do not match"),
+        ({"joints": []}, "empty"),
+        ({"times": (0.0, 1.0, 1.0), "positions": [[0, 0, 0]] * 3}, "increase strictly"),
+        ({"positions": [[0, 0, 0], [0.001, 0.0]]}, "positions has 2 values"),
+        ({"positions": [[0, 0, 0], [np.nan, 0, 0]]}, "must be finite"),
+        ({"velocities": [[0, 0, 0], [0.001, 0, 0]]}, "final point velocity"),
+        ({"positions": [[0, 0, 0], [0.2, 0, 0]]}, "outside the stroke"),
+        ({"stamp": 5.0}, "in the past"),
+        ({"times": ()}, "no points"),
+    ],
+)
+def test_bad_trajectories_are_rejected(kwargs, text):
+    if kwargs.get("times") == ():
+        kwargs["positions"] = []
+    with pytest.raises(RejectedTrajectoryError, match=None) as error:
+        accept(**kwargs)
+    assert text in str(error.value)
+
+
+def test_servo_follows_with_realistic_error_and_settles():
+    backend = SimServoBackend(np.zeros(3), bandwidth=30.0)
+    acceleration = 0.01
+    for k in range(100):
+        t = k * 0.01
+        backend.write(AxisState(np.full(3, acceleration * t * t / 2), np.full(3, acceleration * t), np.zeros(3)), 0.01)
+    lag = acceleration * 1.0**2 / 2 - backend.read().position[0]
+    assert lag == pytest.approx(acceleration / 30.0**2, rel=0.5)  # following error a / w^2 of the position loop
+    for _ in range(200):
+        backend.write(AxisState(np.full(3, 0.005), np.zeros(3), np.zeros(3)), 0.01)
+    np.testing.assert_allclose(backend.read().position, 0.005, atol=1e-9)
