@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import lever_arms, skew
+from .kinematics import lever_arms
 from .system_model import SystemModel
 
 
@@ -20,9 +20,13 @@ def structure_matrix(model: SystemModel, rotation_matrices: np.ndarray) -> np.nd
     arms = lever_arms(model, rotation_matrices)
     n = arms.shape[0]
     matrix = np.zeros((n, 6, 12))
-    for i in range(4):
-        matrix[:, :3, 3 * i : 3 * i + 3] = np.eye(3)
-        matrix[:, 3:, 3 * i : 3 * i + 3] = skew(arms[:, i])
+    x, y, z = arms[..., 0], arms[..., 1], arms[..., 2]
+    columns = 3 * np.arange(4)
+    matrix[:, 0, columns] = matrix[:, 1, columns + 1] = matrix[:, 2, columns + 2] = 1.0
+    # moment rows: [rho_i]x = [[0, -z, y], [z, 0, -x], [-y, x, 0]]
+    matrix[:, 3, columns + 1], matrix[:, 3, columns + 2] = -z, y
+    matrix[:, 4, columns], matrix[:, 4, columns + 2] = z, -x
+    matrix[:, 5, columns], matrix[:, 5, columns + 1] = -y, x
     return matrix
 
 
