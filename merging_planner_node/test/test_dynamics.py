@@ -13,7 +13,11 @@ from merging_planner_node.planning.dynamics import (
     structure_matrix,
 )
 from merging_planner_node.planning.errors import PlanningError
-from merging_planner_node.planning.force_distribution import distribute_forces, minimize_paper_objective
+from merging_planner_node.planning.force_distribution import (
+    distribute_forces,
+    minimize_paper_objective,
+    paper_objective,
+)
 from merging_planner_node.planning.kinematics import twist_jacobian
 from merging_planner_node.planning.planner import MergeSpec, plan_merge
 from merging_planner_node.planning.pose import Pose
@@ -141,3 +145,5 @@ def test_paper_objective_optimum_is_the_min_norm_force(model):
         )
         np.testing.assert_allclose(forces, np.linalg.pinv(structure) @ wrench, atol=1e-4)
         np.testing.assert_allclose(velocities, twist_jacobian(model, rotation) @ twist, atol=1e-9)
+        internal = null_space_basis(structure) @ np.full(6, 100.0)
+        assert paper_objective(forces, velocities, 1.0, c2) < paper_objective(forces + internal, velocities, 1.0, c2)

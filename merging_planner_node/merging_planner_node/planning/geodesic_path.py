@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .kinematics import skew
 from .pose import Pose
@@ -49,15 +48,6 @@ class GeodesicPath:
         angle = np.atleast_1d(s)[:, None, None] * self.angle
         identity, first, second = self._rodrigues
         return identity + np.sin(angle) * first + (1.0 - np.cos(angle)) * second
-
-    def rotation(self, s: np.ndarray) -> Rotation:
-        return self.start.rotation * Rotation.from_rotvec(np.outer(np.atleast_1d(s), self.rotation_vector))
-
-    def pose(self, s: float) -> Pose:
-        """The pose at s; s = 1 returns the end pose exactly."""
-        if s >= 1.0:
-            return self.end
-        return Pose(self.start.position + s * self.translation, self.rotation(s)[0])
 
     def positions(self, s: np.ndarray) -> np.ndarray:
         """(n, 3) CoM positions, m."""

@@ -69,10 +69,6 @@ class Plan:
         return self.segments[-1].end_time
 
     @property
-    def initial_pose(self) -> Pose:
-        return self.segments[0].path.start
-
-    @property
     def target_pose(self) -> Pose:
         return self.segments[-1].path.end
 

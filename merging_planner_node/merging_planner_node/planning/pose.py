@@ -65,14 +65,6 @@ class Pose:
         q = self.rotation.as_quat()
         return -q if q[3] < 0 else q
 
-    def zxz(self) -> np.ndarray:
-        """(psi, theta, phi) rad; at theta = 0 only psi + phi is defined and scipy sets phi = 0."""
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)
-            return self.rotation.as_euler("ZXZ")
-
     def distance_to(self, other: Pose) -> tuple[float, float]:
         """(position error m, geodesic attitude error rad)."""
         angle = (self.rotation.inv() * other.rotation).magnitude()
