@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .planning.errors import PlanningError
+from .planning.errors import ErrorCode, PlanningError
 from .planning.plan_export import summary_text, to_csv, to_json
 from .planning.planner import PROFILES, MergeSpec, plan_merge
 from .planning.pose import Pose, parse_mm_zxz_deg
@@ -19,9 +19,13 @@ def _si_pose(text: str, name: str) -> Pose:
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError as error:
-        raise PlanningError(1, f"{name}: expected X,Y,Z,QX,QY,QZ,QW numbers, got {text!r}") from error
+        raise PlanningError(
+            ErrorCode.INVALID_POSE, f"{name}: expected X,Y,Z,QX,QY,QZ,QW numbers, got {text!r}"
+        ) from error
     if len(values) != 7:
-        raise PlanningError(1, f"{name}: expected 7 numbers X,Y,Z (m),QX,QY,QZ,QW, got {len(values)}")
+        raise PlanningError(
+            ErrorCode.INVALID_POSE, f"{name}: expected 7 numbers X,Y,Z (m),QX,QY,QZ,QW, got {len(values)}"
+        )
     return Pose.from_position_quaternion(values[:3], values[3:], name)
 
 
