@@ -8,25 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .planning.errors import ErrorCode, PlanningError
+from .planning.errors import PlanningError
 from .planning.plan_export import summary_text, to_csv, to_json
 from .planning.planner import PROFILES, MergeSpec, plan_merge
-from .planning.pose import Pose, parse_mm_zxz_deg
+from .planning.pose import parse_mm_zxz_deg, parse_si_quaternion
 from .planning.system_model import ConfigError, default_model_path, load_model
-
-
-def _si_pose(text: str, name: str) -> Pose:
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError as error:
-        raise PlanningError(
-            ErrorCode.INVALID_POSE, f"{name}: expected X,Y,Z,QX,QY,QZ,QW numbers, got {text!r}"
-        ) from error
-    if len(values) != 7:
-        raise PlanningError(
-            ErrorCode.INVALID_POSE, f"{name}: expected 7 numbers X,Y,Z (m),QX,QY,QZ,QW, got {len(values)}"
-        )
-    return Pose.from_position_quaternion(values[:3], values[3:], name)
 
 
 def _axis(text: str) -> np.ndarray:
@@ -71,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         model = load_model(args.config or default_model_path())
-        parse = _si_pose if args.si else parse_mm_zxz_deg
+        parse = parse_si_quaternion if args.si else parse_mm_zxz_deg
         spec = MergeSpec(
             initial=parse(args.initial, "--initial"),
             target=parse(args.target, "--target"),

@@ -71,16 +71,25 @@ class Pose:
         return float(np.linalg.norm(self.position - other.position)), float(angle)
 
 
-def parse_mm_zxz_deg(text: str, name: str) -> Pose:
-    """'X,Y,Z,PSI,THETA,PHI' with position in mm and ZXZ angles in degrees (human-facing edge)."""
+def _parse_numbers(text: str, name: str, fields: str) -> list[float]:
+    """Comma-separated finite numbers, as many as fields names (e.g. 'X,Y,Z (mm),PSI,THETA,PHI (deg)')."""
+    count = fields.count(",") + 1
     try:
         values = [float(v) for v in text.split(",")]
-    except ValueError as error:
-        raise PlanningError(
-            ErrorCode.INVALID_POSE, f"{name}: expected X,Y,Z,PSI,THETA,PHI numbers, got {text!r}"
-        ) from error
-    if len(values) != 6 or not all(math.isfinite(v) for v in values):
-        raise PlanningError(
-            ErrorCode.INVALID_POSE, f"{name}: expected 6 finite numbers X,Y,Z (mm),PSI,THETA,PHI (deg), got {text!r}"
-        )
+    except ValueError:
+        values = []
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        raise PlanningError(ErrorCode.INVALID_POSE, f"{name}: expected {count} finite numbers {fields}, got {text!r}")
+    return values
+
+
+def parse_mm_zxz_deg(text: str, name: str) -> Pose:
+    """'X,Y,Z,PSI,THETA,PHI' with position in mm and ZXZ angles in degrees (human-facing edge)."""
+    values = _parse_numbers(text, name, "X,Y,Z (mm),PSI,THETA,PHI (deg)")
     return Pose.from_zxz(np.array(values[:3]) * 1e-3, *np.radians(values[3:]))
+
+
+def parse_si_quaternion(text: str, name: str) -> Pose:
+    """'X,Y,Z,QX,QY,QZ,QW' with position in m and a unit quaternion."""
+    values = _parse_numbers(text, name, "X,Y,Z (m),QX,QY,QZ,QW")
+    return Pose.from_position_quaternion(values[:3], values[3:], name)
