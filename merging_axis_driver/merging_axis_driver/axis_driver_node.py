@@ -4,15 +4,14 @@ joint_trajectory_controller semantics, streams setpoints to a backend at loop_ra
 from __future__ import annotations
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import WrenchStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from merging_interfaces.msg import DriverStatus, JointTrajectoryControllerState
+from merging_planner_node.node_runner import run_node
 from merging_planner_node.planning.system_model import default_model_path, load_model
 
 from .backend import SimServoBackend
@@ -130,17 +129,7 @@ class AxisDriverNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = AxisDriverNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(AxisDriverNode, args)
 
 
 if __name__ == "__main__":

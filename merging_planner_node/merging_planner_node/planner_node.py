@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import time
 
-import rclpy
 from geometry_msgs.msg import PoseStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory
@@ -14,6 +12,7 @@ from trajectory_msgs.msg import JointTrajectory
 from merging_interfaces.msg import MergePlan, PlanMergeEvent
 from merging_interfaces.srv import PlanMerge
 
+from .node_runner import run_node
 from .planning.errors import ErrorCode, PlanningError
 from .planning.planner import plan_merge
 from .planning.system_model import ConfigError, default_model_path, load_model
@@ -76,17 +75,7 @@ class PlannerNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PlannerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(PlannerNode, args)
 
 
 if __name__ == "__main__":
