@@ -20,6 +20,8 @@ setup(
     description="Simulated part: a compliant rigid body held by four ball joints, publishing its pose and the ball-joint forces.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": [
+            "part_sim_node = merging_sim.part_sim_node:main",
+        ],
     },
 )

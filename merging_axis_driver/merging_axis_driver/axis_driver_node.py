@@ -31,6 +31,7 @@ class AxisDriverNode(Node):
         self.declare_parameter("system_file", str(default_model_path()))
         self.declare_parameter("loop_rate", 100.0)  # Hz
         self.declare_parameter("servo_bandwidth", 30.0)  # rad/s of the simulated position loop
+        self.declare_parameter("initial_position", [0.0, 0.0, 0.0])  # m, axis coordinates of the simulated axes
         self.positioner = self.get_parameter("positioner").value
         model = load_model(self.get_parameter("system_file").value)
         index = [p.name for p in model.positioners].index(self.positioner)
@@ -41,7 +42,10 @@ class AxisDriverNode(Node):
         self.stroke = (np.array([a.stroke_min for a in axes]), np.array([a.stroke_max for a in axes]))
         self.joint_names = [f"{self.positioner}_{axis}" for axis in "xyz"]
         self.period = 1.0 / float(self.get_parameter("loop_rate").value)
-        self.backend = SimServoBackend(np.zeros(3), bandwidth=float(self.get_parameter("servo_bandwidth").value))
+        self.backend = SimServoBackend(
+            np.array(self.get_parameter("initial_position").value, dtype=float),
+            bandwidth=float(self.get_parameter("servo_bandwidth").value),
+        )
         self.trajectory = None
         self.hold_position = self.backend.read().position
         self.last_loop_time = None

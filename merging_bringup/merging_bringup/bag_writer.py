@@ -1,0 +1,142 @@
+"""A rosbag2-compatible bag directory: <run>/<run>_0.mcap plus a version 9 metadata.yaml (Jazzy).
+
+MCAP profile ros2, schemas ros2msg built as rosbag2 builds them, message encoding cdr with the wire bytes as
+received, channel metadata offered_qos_profiles and topic_type_hash, and the rosbag2 metadata record at close.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from mcap.writer import CompressionType, Writer
+
+from .message_definitions import schema_text
+
+INFINITE = {"sec": 9223372036, "nsec": 854775807}
+VERSION = 9
+CHUNK_SIZE = 64 * 1024  # bytes: small chunks lose little when the recorder is killed
+
+
+@dataclass
+class TopicRecord:
+    name: str
+    type: str
+    qos_profiles: list[dict]
+    type_hash: str
+    channel_id: int
+    message_count: int = 0
+
+
+@dataclass
+class BagWriter:
+    """Write messages as they arrive; close() completes the MCAP summary and writes metadata.yaml."""
+
+    directory: Path
+    topics: dict[str, TopicRecord] = field(default_factory=dict)
+    _schemas: dict[str, int] = field(default_factory=dict)
+    start_time: int | None = None
+    end_time: int = 0
+
+    def __post_init__(self):
+        self.directory = Path(self.directory)
+        self.directory.mkdir(parents=True, exist_ok=False)
+        self.file_name = f"{self.directory.name}_0.mcap"
+        self._stream = (self.directory / self.file_name).open("wb")
+        self._writer = Writer(self._stream, chunk_size=CHUNK_SIZE, compression=CompressionType.NONE)
+        self._writer.start(profile="ros2", library="merging_bringup recorder")
+
+    def add_topic(self, name: str, type_name: str, qos_profiles: list[dict], type_hash: str) -> None:
+        if type_name not in self._schemas:
+            self._schemas[type_name] = self._writer.register_schema(
+                name=type_name, encoding="ros2msg", data=schema_text(type_name).encode()
+            )
+        channel = self._writer.register_channel(
+            topic=name,
+            message_encoding="cdr",
+            schema_id=self._schemas[type_name],
+            metadata={
+                "offered_qos_profiles": yaml.safe_dump(qos_profiles, sort_keys=False),
+                "topic_type_hash": type_hash,
+            },
+        )
+        self.topics[name] = TopicRecord(name, type_name, qos_profiles, type_hash, channel)
+
+    def write(self, topic: str, data: bytes, log_time: int, publish_time: int) -> None:
+        """data: CDR bytes with the encapsulation header; times in ns since the epoch (never 0)."""
+        record = self.topics[topic]
+        self._writer.add_message(record.channel_id, log_time=log_time, data=data, publish_time=publish_time)
+        record.message_count += 1
+        self.start_time = log_time if self.start_time is None else min(self.start_time, log_time)
+        self.end_time = max(self.end_time, log_time)
+
+    def metadata(self) -> dict:
+        start = self.start_time or 0
+        duration = max(0, self.end_time - start)
+        count = sum(record.message_count for record in self.topics.values())
+        return {
+            "version": VERSION,
+            "storage_identifier": "mcap",
+            "duration": {"nanoseconds": duration},
+            "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": count,
+            "topics_with_message_count": [
+                {
+                    "message_count": record.message_count,
+                    "topic_metadata": {
+                        "name": record.name,
+                        "type": record.type,
+                        "serialization_format": "cdr",
+                        "offered_qos_profiles": record.qos_profiles,
+                        "type_description_hash": record.type_hash,
+                    },
+                }
+                for record in self.topics.values()
+            ],
+            "compression_format": "",
+            "compression_mode": "",
+            "relative_file_paths": [self.file_name],
+            "files": [
+                {
+                    "path": self.file_name,
+                    "starting_time": {"nanoseconds_since_epoch": start},
+                    "duration": {"nanoseconds": duration},
+                    "message_count": count,
+                }
+            ],
+            "custom_data": {},
+            "ros_distro": "jazzy",
+        }
+
+    def close(self) -> Path:
+        metadata = self.metadata()
+        self._writer.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(metadata, sort_keys=False)})
+        self._writer.finish()
+        self._stream.close()
+        (self.directory / "metadata.yaml").write_text(
+            yaml.safe_dump({"rosbag2_bagfile_information": metadata}, sort_keys=False)
+        )
+        return self.directory
+
+
+def qos_to_dict(qos) -> dict:
+    """rosbag2 v9 QoS map of an rclpy QoSProfile."""
+
+    def duration(value) -> dict:
+        nanoseconds = value.nanoseconds
+        if nanoseconds <= 0 or nanoseconds >= 9223372036854775807:
+            return dict(INFINITE)
+        return {"sec": nanoseconds // 1_000_000_000, "nsec": nanoseconds % 1_000_000_000}
+
+    return {
+        "history": qos.history.name.lower(),
+        "depth": int(qos.depth),
+        "reliability": qos.reliability.name.lower(),
+        "durability": qos.durability.name.lower(),
+        "deadline": duration(qos.deadline),
+        "lifespan": duration(qos.lifespan),
+        "liveliness": qos.liveliness.name.lower(),
+        "liveliness_lease_duration": duration(qos.liveliness_lease_duration),
+        "avoid_ros_namespace_conventions": bool(qos.avoid_ros_namespace_conventions),
+    }

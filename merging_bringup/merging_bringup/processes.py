@@ -1,0 +1,97 @@
+"""Start the system's nodes as separate processes and stop them cleanly (SIGINT, then wait; exit codes kept)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from merging_planner_node.planning.kinematics import inverse_kinematics
+from merging_planner_node.planning.pose import Pose
+from merging_planner_node.planning.system_model import SystemModel
+
+
+@dataclass
+class NodeProcess:
+    name: str
+    command: list[str]
+    log_dir: Path
+    process: subprocess.Popen | None = None
+    returncode: int | None = None
+
+    def start(self) -> None:
+        self.log = (self.log_dir / f"{self.name}.log").open("w")
+        self.process = subprocess.Popen(self.command, stdout=self.log, stderr=subprocess.STDOUT, env=os.environ.copy())
+
+    def stop(self, timeout: float = 15.0) -> int:
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGINT)
+            try:
+                self.process.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        self.log.close()
+        self.returncode = self.process.returncode
+        return self.returncode
+
+
+def _list(values) -> str:
+    return "[" + ", ".join(repr(float(v)) for v in values) + "]"
+
+
+@dataclass
+class System:
+    """Every node of the cell, one process each: recorder first, planner last; stopped in reverse order."""
+
+    model: SystemModel
+    system_file: str
+    initial: Pose
+    bag_root: Path
+    run_name: str
+    log_dir: Path
+    nodes: list[NodeProcess] = field(default_factory=list)
+
+    def __post_init__(self):
+        system = ["-p", f"system_file:={self.system_file}"]
+        pose = _list([*self.initial.position, *self.initial.quaternion])
+        axes = inverse_kinematics(self.model, self.initial).reshape(4, 3)
+        self.nodes.append(
+            NodeProcess(
+                "recorder",
+                ["recorder_node", "--ros-args", "-p", f"bag_root:={self.bag_root}", "-p", f"run_name:={self.run_name}"],
+                self.log_dir,
+            )
+        )
+        self.nodes.append(
+            NodeProcess(
+                "part_sim", ["part_sim_node", "--ros-args", *system, "-p", f"initial_pose:={pose}"], self.log_dir
+            )
+        )
+        for positioner, position in zip(self.model.positioners, axes, strict=True):
+            arguments = ["-r", f"__ns:=/{positioner.name}", "-p", f"positioner:={positioner.name}"]
+            arguments += ["-p", f"initial_position:={_list(np.round(position, 12))}"]
+            self.nodes.append(
+                NodeProcess(
+                    f"driver_{positioner.name}", ["axis_driver_node", "--ros-args", *system, *arguments], self.log_dir
+                )
+            )
+        self.nodes.append(NodeProcess("planner", ["planner_node", "--ros-args", *system], self.log_dir))
+
+    @property
+    def bag_directory(self) -> Path:
+        return self.bag_root / self.run_name
+
+    def start(self) -> None:
+        for node in self.nodes:
+            node.start()
+
+    def stop(self) -> dict[str, int]:
+        return {node.name: node.stop() for node in reversed(self.nodes)}
+
+    def crashed(self) -> list[str]:
+        return [node.name for node in self.nodes if node.process.poll() is not None]

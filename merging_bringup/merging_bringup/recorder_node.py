@@ -1,0 +1,80 @@
+"""recorder_node: records every topic of the graph into a rosbag2-compatible bag from raw (wire-byte) subscriptions."""
+
+from __future__ import annotations
+
+import importlib
+from datetime import datetime
+from pathlib import Path
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from merging_planner_node.node_runner import run_node
+
+from .bag_writer import BagWriter, qos_to_dict
+
+
+def message_class(type_name: str):
+    package, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+
+
+class RecorderNode(Node):
+    def __init__(self):
+        super().__init__("recorder")
+        self.declare_parameter("bag_root", "bags")
+        self.declare_parameter("run_name", "")  # default: merge_<UTC date and time>
+        self.declare_parameter("discovery_period", 0.2)  # s between looks for new topics
+        run = self.get_parameter("run_name").value or datetime.utcnow().strftime("merge_%Y%m%d_%H%M%S")
+        self.bag = BagWriter(Path(self.get_parameter("bag_root").value) / run)
+        self.subscriptions_by_topic = {}
+        self.create_timer(float(self.get_parameter("discovery_period").value), self._discover)
+        self.get_logger().info(f"ready: recording into {self.bag.directory}")
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subscriptions_by_topic or len(types) != 1:
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue
+            try:
+                msg_type = message_class(types[0])
+            except (ImportError, AttributeError, ValueError):
+                self.get_logger().warning(f"not recording {topic}: type {types[0]} is not importable")
+                continue
+            profiles = [qos_to_dict(p.qos_profile) for p in publishers]
+            hashes = {str(p.topic_type_hash) for p in publishers}
+            type_hash = hashes.pop() if len(hashes) == 1 else ""
+            reliable = all(p["reliability"] == "reliable" for p in profiles)
+            latched = all(p["durability"] == "transient_local" for p in profiles)
+            qos = QoSProfile(
+                depth=1000,
+                reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+            )
+            self.bag.add_topic(topic, types[0], profiles, "" if type_hash == "INVALID" else type_hash)
+            self.subscriptions_by_topic[topic] = self.create_subscription(
+                msg_type, topic, self._writer_for(topic), qos, raw=True
+            )
+            self.get_logger().info(f"recording {topic} [{types[0]}]")
+
+    def _writer_for(self, topic: str):
+        def write(data: bytes) -> None:
+            now = self.get_clock().now().nanoseconds
+            self.bag.write(topic, data, now, now)
+
+        return write
+
+    def destroy_node(self):
+        self.bag.close()
+        self.get_logger().info(f"bag closed: {self.bag.directory}")
+        return super().destroy_node()
+
+
+def main(args=None):
+    run_node(RecorderNode, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,105 @@
+"""The simulated part: a rigid body on four compliant ball joints, ROS-free, SI units, world frame.
+
+Each joint is a spring-damper per axis between the positioner tip and the ball-joint centre on the part:
+f_i = f0_i + k (tip_i - b_i) + c (tip_dot_i - b_dot_i), the force on the part. f0_i is the gravity preload the cell
+is calibrated at (the minimum-norm static share at the nominal pose), so a perfectly synchronous cell holds the part
+exactly on the planned pose, and any mismatch between the 12 axes shows up as internal force, as on a real cell.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from merging_planner_node.planning.dynamics import (
+    generalized_wrench,
+    min_norm_axis_forces,
+    null_space_projector,
+    slider_loads,
+    structure_matrix,
+)
+from merging_planner_node.planning.kinematics import lever_arms, skew
+from merging_planner_node.planning.pose import Pose
+from merging_planner_node.planning.system_model import SystemModel
+
+
+def _exp(rotation_vector: np.ndarray) -> np.ndarray:
+    """Rodrigues' formula: the rotation matrix of a rotation vector (rad)."""
+    angle = float(np.linalg.norm(rotation_vector))
+    if angle < 1e-15:
+        return np.eye(3)
+    k = skew(rotation_vector / angle)
+    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+
+
+@dataclass
+class PartState:
+    """CoM position m, attitude matrix, CoM velocity m/s, angular velocity rad/s (world)."""
+
+    position: np.ndarray
+    rotation: np.ndarray
+    velocity: np.ndarray
+    angular_velocity: np.ndarray
+
+    @property
+    def pose(self) -> Pose:
+        return Pose(self.position.copy(), Rotation.from_matrix(self.rotation))
+
+
+def static_preload(model: SystemModel) -> np.ndarray:
+    """(4, 3) ball-joint forces on the part at rest at the nominal pose (minimum-norm share), N."""
+    matrix = model.nominal_rotation.as_matrix()
+    zero = np.zeros((1, 3))
+    wrench = generalized_wrench(model, matrix, zero, zero, zero, np.zeros((1, 12)))
+    axis_forces = min_norm_axis_forces(structure_matrix(model, matrix), wrench)
+    return axis_forces.reshape(4, 3) - slider_loads(model, np.zeros((1, 12)))[0]
+
+
+class CompliantPart:
+    """Integrates the part (semi-implicit Euler, fixed step) under gravity and the four joint forces."""
+
+    def __init__(self, model: SystemModel, initial: Pose, stiffness: float = 1e7, damping_ratio: float = 0.7):
+        self.model = model
+        self.stiffness = stiffness
+        self.damping = 2.0 * damping_ratio * np.sqrt(stiffness * model.part_mass / 4.0)
+        self.preload = static_preload(model)
+        self.state = PartState(initial.position.copy(), initial.rotation.as_matrix(), np.zeros(3), np.zeros(3))
+        self.joint_forces = self.preload.copy()
+
+    def ball_joints(self) -> tuple[np.ndarray, np.ndarray]:
+        """(4, 3) world positions m and velocities m/s of the ball-joint centres on the part."""
+        arms = lever_arms(self.model, self.state.rotation)[0]
+        return arms + self.state.position, self.state.velocity + np.cross(self.state.angular_velocity, arms)
+
+    def forces(self, tips: np.ndarray, tip_velocities: np.ndarray) -> np.ndarray:
+        """(4, 3) force on the part at each joint for tip positions m and velocities m/s (world)."""
+        joints, joint_velocities = self.ball_joints()
+        return self.preload + self.stiffness * (tips - joints) + self.damping * (tip_velocities - joint_velocities)
+
+    def step(self, tips: np.ndarray, tip_velocities: np.ndarray, duration: float, max_step: float = 1e-3) -> None:
+        """Advance by duration s with the tips moving linearly at tip_velocities from tips."""
+        steps = max(1, int(np.ceil(duration / max_step)))
+        h = duration / steps
+        model, state = self.model, self.state
+        for k in range(steps):
+            forces = self.forces(tips + tip_velocities * (k * h), tip_velocities)
+            arms = lever_arms(model, state.rotation)[0]
+            inertia = state.rotation @ model.part_inertia @ state.rotation.T
+            torque = np.cross(arms, forces).sum(axis=0) - np.cross(
+                state.angular_velocity, inertia @ state.angular_velocity
+            )
+            state.velocity = state.velocity + h * (model.gravity + forces.sum(axis=0) / model.part_mass)
+            state.angular_velocity = state.angular_velocity + h * np.linalg.solve(inertia, torque)
+            state.position = state.position + h * state.velocity
+            state.rotation = _exp(state.angular_velocity * h) @ state.rotation
+        self.joint_forces = forces
+
+    def internal_forces(self) -> tuple[np.ndarray, np.ndarray]:
+        """(12,) axis-force view of the joint forces split into the part that moves the part (minimum-norm for the
+        same net wrench) and the internal part (null space of W, self-cancelling), N."""
+        structure = structure_matrix(self.model, self.state.rotation)[0]
+        forces = self.joint_forces.reshape(12)
+        internal = null_space_projector(structure) @ forces
+        return forces - internal, internal

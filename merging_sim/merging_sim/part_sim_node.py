@@ -1,0 +1,94 @@
+"""part_sim_node: the simulated part held by the four positioner tips; publishes its pose and the ball-joint forces."""
+
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, Vector3, WrenchStamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from merging_interfaces.msg import BallJointForces
+from merging_planner_node.node_runner import run_node
+from merging_planner_node.planning.kinematics import ball_joint_positions
+from merging_planner_node.planning.pose import Pose
+from merging_planner_node.planning.system_model import default_model_path, load_model
+from merging_planner_node.ros_conversions import pose_to_msg
+
+from .part_dynamics import CompliantPart
+
+
+class PartSimNode(Node):
+    def __init__(self):
+        super().__init__("part_sim")
+        self.declare_parameter("system_file", str(default_model_path()))
+        self.declare_parameter("rate", 200.0)  # Hz of integration steps and publishing
+        self.declare_parameter("stiffness", 1e7)  # N/m per axis of each ball joint (10 N/um)
+        self.declare_parameter("damping_ratio", 0.7)
+        self.declare_parameter("initial_pose", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])  # x y z m, qx qy qz qw
+        self.model = load_model(self.get_parameter("system_file").value)
+        values = list(self.get_parameter("initial_pose").value)
+        initial = Pose.from_position_quaternion(values[:3], values[3:], "initial_pose")
+        self.part = CompliantPart(
+            self.model,
+            initial,
+            stiffness=float(self.get_parameter("stiffness").value),
+            damping_ratio=float(self.get_parameter("damping_ratio").value),
+        )
+        self.names = [p.name for p in self.model.positioners]
+        self.tips = ball_joint_positions(self.model, initial)
+        self.tip_velocities = np.zeros((4, 3))
+        self.period = 1.0 / float(self.get_parameter("rate").value)
+        self.last_step = None
+        for index, name in enumerate(self.names):
+            self.create_subscription(JointState, f"/{name}/joint_states", self._tip_callback(index), 10)
+        self.pose_publisher = self.create_publisher(PoseStamped, "/part/pose", 10)
+        self.forces_publisher = self.create_publisher(BallJointForces, "/part/ball_joint_forces", 10)
+        self.wrench_publishers = [
+            self.create_publisher(WrenchStamped, f"/{n}/ball_joint_wrench", 10) for n in self.names
+        ]
+        self.create_timer(self.period, self._step)
+        self.get_logger().info(f"ready: part of {self.model.part_mass:.0f} kg on {len(self.names)} ball joints")
+
+    def _tip_callback(self, index: int):
+        base = self.model.axis_bases[index]
+
+        def on_joint_state(msg: JointState) -> None:
+            self.tips[index] = base + np.asarray(msg.position[:3])
+            self.tip_velocities[index] = np.asarray(msg.velocity[:3]) if len(msg.velocity) >= 3 else 0.0
+
+        return on_joint_state
+
+    def _step(self) -> None:
+        now = self.get_clock().now()
+        seconds = now.nanoseconds * 1e-9
+        elapsed = self.period if self.last_step is None else min(max(seconds - self.last_step, 0.0), 5 * self.period)
+        self.last_step = seconds
+        self.part.step(self.tips, self.tip_velocities, elapsed)
+        stamp = now.to_msg()
+        pose = PoseStamped(pose=pose_to_msg(self.part.state.pose))
+        pose.header.stamp, pose.header.frame_id = stamp, "world"
+        self.pose_publisher.publish(pose)
+        forces = self.part.joint_forces
+        for publisher, force in zip(self.wrench_publishers, forces, strict=True):
+            wrench = WrenchStamped()
+            wrench.header.stamp, wrench.header.frame_id = stamp, "world"
+            wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z = (float(v) for v in force)
+            publisher.publish(wrench)
+        moving, internal = self.part.internal_forces()
+        msg = BallJointForces(positioners=self.names, peak_internal_force=float(np.abs(internal).max()))
+        msg.header.stamp, msg.header.frame_id = stamp, "world"
+        msg.force = [Vector3(x=float(f[0]), y=float(f[1]), z=float(f[2])) for f in forces]
+        ram_weight = np.zeros((4, 3))
+        ram_weight[:, 2] = -self.model.slider_masses_z * self.model.gravity[2]
+        msg.axis_force = (forces + ram_weight).reshape(12).tolist()
+        msg.min_norm_axis_force = (moving + ram_weight.reshape(12)).tolist()
+        msg.internal_force = internal.tolist()
+        self.forces_publisher.publish(msg)
+
+
+def main(args=None):
+    run_node(PartSimNode, args)
+
+
+if __name__ == "__main__":
+    main()
