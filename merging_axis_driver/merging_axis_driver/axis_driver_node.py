@@ -58,9 +58,6 @@ class AxisDriverNode(Node):
         self.create_timer(self.period, self._loop)
         self.get_logger().info(f"ready: {self.positioner} at {1.0 / self.period:.0f} Hz")
 
-    def _now(self) -> float:
-        return self.get_clock().now().nanoseconds * 1e-9
-
     def _on_ball_joint_wrench(self, msg: WrenchStamped) -> None:
         force = msg.wrench.force
         self.ball_joint_force = np.array([force.x, force.y, force.z])
@@ -76,7 +73,7 @@ class AxisDriverNode(Node):
                 [list(p.positions) for p in msg.points],
                 [list(p.velocities) for p in msg.points],
                 [list(p.accelerations) for p in msg.points],
-                self._now(),
+                self.get_clock().now().nanoseconds * 1e-9,
                 self.backend.read(),
                 self.stroke,
             )
@@ -87,8 +84,8 @@ class AxisDriverNode(Node):
         self.status = (DriverStatus.FOLLOWING, f"trajectory of {self.trajectory.times[-1]:.3f} s accepted")
 
     def _loop(self) -> None:
-        now = self._now()
-        measured = self.backend.read()
+        clock_now = self.get_clock().now()
+        now = clock_now.nanoseconds * 1e-9
         if self.trajectory is None:
             reference = AxisState(self.hold_position, np.zeros(3), np.zeros(3))
         else:
@@ -103,7 +100,8 @@ class AxisDriverNode(Node):
         )
         self.last_loop_time = now
         self.backend.write(reference, elapsed)
-        stamp = self.get_clock().now().to_msg()
+        measured = self.backend.read()
+        stamp = clock_now.to_msg()
         state = JointState(
             name=self.joint_names, position=measured.position.tolist(), velocity=measured.velocity.tolist()
         )

@@ -14,7 +14,7 @@ from .joint_trajectory import AxisState
 
 class AxisBackend(Protocol):
     def write(self, setpoint: AxisState, period: float) -> None:
-        """Send a position/velocity/acceleration setpoint for the next period (s)."""
+        """Send the position/velocity/acceleration setpoint of now; period (s) is the time since the last write."""
 
     def read(self) -> AxisState:
         """The measured state of the three axes."""
@@ -24,7 +24,8 @@ class SimServoBackend:
     """Three axes, each a position loop with velocity feed-forward: x_ddot = w^2 (x_ref - x) + 2 z w (v_ref - x_dot).
 
     Without acceleration feed-forward the following error settles at a_ref / w^2 (11 um at 10 mm/s^2, w = 30 rad/s),
-    like a real drive. Integrated exactly per loop period with small sub-steps.
+    like a real drive. The servo advances over the period that ends at the setpoint's time, in small sub-steps, so read() is the
+    state at that time.
     """
 
     def __init__(self, initial_position: np.ndarray, bandwidth: float = 30.0, damping: float = 1.0, substeps: int = 10):
@@ -39,7 +40,7 @@ class SimServoBackend:
         h = period / self.substeps
         w, z = self.bandwidth, self.damping
         for k in range(self.substeps):
-            reference = setpoint.position + setpoint.velocity * (k * h)
+            reference = setpoint.position + setpoint.velocity * ((k + 1) * h - period)
             self.acceleration = w * w * (reference - self.position) + 2.0 * z * w * (setpoint.velocity - self.velocity)
             self.velocity = self.velocity + self.acceleration * h
             self.position = self.position + self.velocity * h

@@ -66,10 +66,10 @@ def test_bad_trajectories_are_rejected(kwargs, text):
 def test_servo_follows_with_realistic_error_and_settles():
     backend = SimServoBackend(np.zeros(3), bandwidth=30.0)
     acceleration = 0.01
-    for k in range(100):
-        t = k * 0.01
-        backend.write(AxisState(np.full(3, acceleration * t * t / 2), np.full(3, acceleration * t), np.zeros(3)), 0.01)
-    lag = acceleration * 1.0**2 / 2 - backend.read().position[0]
+    for k in range(1, 1001):
+        t = k * 0.001
+        backend.write(AxisState(np.full(3, acceleration * t * t / 2), np.full(3, acceleration * t), np.zeros(3)), 0.001)
+    lag = acceleration * 1.0**2 / 2 - backend.read().position[0]  # read() is the state at the last setpoint
     assert lag == pytest.approx(acceleration / 30.0**2, rel=0.5)  # following error a / w^2 of the position loop
     for _ in range(200):
         backend.write(AxisState(np.full(3, 0.005), np.zeros(3), np.zeros(3)), 0.01)

@@ -1,51 +1,119 @@
-"""merging-demo: the default merge of the fuselage section, planned and verified offline (no ROS graph yet).
+"""merging-demo: bring the simulated cell up, merge the default scenario, record it, report it, shut down.
 
-Misalignment (20, -15, 10) mm and XYZ angles (0.3, -0.2, 0.25) deg, target the nominal pose, 10 mm docking
-standoff along +x at 1 mm/s creep; both profiles, compared.
+The part starts misaligned by (20, -15, 10) mm and XYZ angles (0.3, -0.2, 0.25) deg; the planner starts from the
+measured part pose, aligns to a 5 mm standoff on -x of the nominal pose, then docks along +x at 2 mm/s.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import time
+from datetime import datetime
+from pathlib import Path
 
 import numpy as np
 
-from merging_planner_node.planning.errors import PlanningError
-from merging_planner_node.planning.plan_export import summary_text
-from merging_planner_node.planning.planner import PROFILES, MergeSpec, plan_merge
+from merging_interfaces.msg import MergeRequest
+from merging_interfaces.srv import PlanMerge
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import default_model_path, load_model
 
+from .merge_client import MergeClient
+from .processes import System
+from .report import write_report
+
 MISALIGNMENT_MM = (20.0, -15.0, 10.0)
 MISALIGNMENT_DEG = (0.3, -0.2, 0.25)
+POSITION_TOLERANCE = 1e-4  # m
+ORIENTATION_TOLERANCE = np.radians(0.001)  # rad
+SETTLE_TIME = 2.0  # s after the planned end
+
+
+def merge_request(profile: str, standoff: float, creep_speed: float) -> PlanMerge.Request:
+    request = PlanMerge.Request()
+    merge = request.request
+    merge.use_measured_pose = True
+    merge.profile = profile
+    merge.docking.standoff_distance = standoff
+    merge.docking.axis.x = 1.0
+    merge.docking.creep_speed = creep_speed
+    merge.execute = True
+    return request
+
+
+def progress_line(elapsed: float, duration: float, pose: Pose, target: Pose, peak_internal: float) -> str:
+    fraction = min(max(elapsed / duration, 0.0), 1.0)
+    bar = "#" * int(30 * fraction) + "." * (30 - int(30 * fraction))
+    position_error, angle_error = pose.distance_to(target)
+    return (
+        f"\r[{bar}] {fraction * 100:5.1f} %  t {max(elapsed, 0.0):6.2f}/{duration:.2f} s  "
+        f"pose error {position_error * 1e3:8.4f} mm {np.degrees(angle_error):8.5f} deg  "
+        f"peak internal force {peak_internal:7.1f} N"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="merging-demo", description=__doc__)
     parser.add_argument("--config", default=str(default_model_path()), help="system YAML")
+    parser.add_argument("--profile", default=MergeRequest.PROFILE_TIME_OPTIMAL, choices=["quintic", "time_optimal"])
+    parser.add_argument("--bags", default="bags", type=Path, help="folder for the recorded bags")
     args = parser.parse_args(argv)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
     model = load_model(args.config)
     initial = Pose.from_xyz_angles(np.array(MISALIGNMENT_MM) * 1e-3, np.radians(MISALIGNMENT_DEG))
+    target = Pose.identity()
+    run = datetime.utcnow().strftime("merge_%Y%m%d_%H%M%S")
+    log_dir = args.bags.resolve() / f"{run}_logs"
+    log_dir.mkdir(parents=True)
+    system = System(model, args.config, initial, args.bags.resolve(), run, log_dir)
     print(
-        f"merging demo: part at {MISALIGNMENT_MM} mm, XYZ {MISALIGNMENT_DEG} deg -> nominal pose, 10 mm standoff on +x"
+        f"merging demo: part at {MISALIGNMENT_MM} mm, XYZ {MISALIGNMENT_DEG} deg; ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}"
     )
-    durations = {}
-    for profile in PROFILES:
-        spec = MergeSpec(initial, Pose.identity(), profile, standoff_distance=0.010, creep_speed=0.001)
-        try:
-            verified = plan_merge(model, spec)
-        except PlanningError as error:
-            print(f"{profile}: cannot plan (error {int(error.code)}): {error.message}", file=sys.stderr)
+    print(f"starting {len(system.nodes)} node processes (logs in {log_dir}) ...")
+    system.start()
+    client = None
+    outcome = 1
+    try:
+        client = MergeClient()
+        client.wait_ready([p.name for p in model.positioners])
+        print("system ready; requesting the merge from the measured part pose")
+        plan = client.plan_merge(merge_request(args.profile, 0.005, 0.002))
+        if not plan.success:
+            print(f"the planner refused (error {plan.error_code}): {plan.message}", file=sys.stderr)
             return 1
-        durations[profile] = verified.plan.duration
-        print()
-        print(summary_text(verified))
-    ratio = durations["time_optimal"] / durations["quintic"]
-    print(
-        f"\ntime_optimal takes {ratio:.3f} x the paper's quintic ({durations['time_optimal']:.3f} s vs {durations['quintic']:.3f} s)"
-    )
-    return 0
+        start = plan.start_time.sec + plan.start_time.nanosec * 1e-9
+        duration = plan.duration.sec + plan.duration.nanosec * 1e-9
+        print(f"{plan.message}; align {plan.alignment_duration:.2f} s, dock {plan.docking_duration:.2f} s")
+        while client.now() < start + duration + SETTLE_TIME:
+            if system.crashed():
+                raise RuntimeError(f"node process(es) ended early: {system.crashed()}")
+            print(
+                progress_line(client.now() - start, duration, client.part_pose, target, client.peak_internal_force),
+                end="",
+            )
+            time.sleep(0.25)
+        print(progress_line(duration, duration, client.part_pose, target, client.peak_internal_force))
+        position_error, angle_error = client.part_pose.distance_to(target)
+        within = position_error <= POSITION_TOLERANCE and angle_error <= ORIENTATION_TOLERANCE
+        print(
+            f"final part pose error {position_error * 1e3:.4f} mm, {np.degrees(angle_error):.6f} deg "
+            f"({'within' if within else 'OUTSIDE'} 0.1 mm / 0.001 deg)"
+        )
+        outcome = 0 if within else 1
+    finally:
+        if client is not None:
+            client.close()
+        codes = system.stop()
+        if any(code != 0 for code in codes.values()):
+            print(f"unclean exits: {codes} (logs in {log_dir})", file=sys.stderr)
+            outcome = 1
+    report = write_report(system.bag_directory)
+    print(f"bag:    {system.bag_directory}")
+    print(f"report: {report}")
+    return outcome
 
 
 if __name__ == "__main__":

@@ -16,6 +16,8 @@ from merging_planner_node.ros_conversions import pose_to_msg
 
 from .part_dynamics import CompliantPart
 
+MAX_TIP_AGE = 0.05  # s: older tip states are not extrapolated further
+
 
 class PartSimNode(Node):
     def __init__(self):
@@ -37,6 +39,7 @@ class PartSimNode(Node):
         self.names = [p.name for p in self.model.positioners]
         self.tips = ball_joint_positions(self.model, initial)
         self.tip_velocities = np.zeros((4, 3))
+        self.tip_stamps = np.full(4, np.nan)  # s, header stamps of the joint states the tips come from
         self.period = 1.0 / float(self.get_parameter("rate").value)
         self.last_step = None
         for index, name in enumerate(self.names):
@@ -55,6 +58,7 @@ class PartSimNode(Node):
         def on_joint_state(msg: JointState) -> None:
             self.tips[index] = base + np.asarray(msg.position[:3])
             self.tip_velocities[index] = np.asarray(msg.velocity[:3]) if len(msg.velocity) >= 3 else 0.0
+            self.tip_stamps[index] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
         return on_joint_state
 
@@ -63,7 +67,9 @@ class PartSimNode(Node):
         seconds = now.nanoseconds * 1e-9
         elapsed = self.period if self.last_step is None else min(max(seconds - self.last_step, 0.0), 5 * self.period)
         self.last_step = seconds
-        self.part.step(self.tips, self.tip_velocities, elapsed)
+        # Each driver samples at its own instants: carry every tip to the start of this step with its velocity.
+        age = np.clip(np.nan_to_num(seconds - elapsed - self.tip_stamps, nan=0.0), -MAX_TIP_AGE, MAX_TIP_AGE)
+        self.part.step(self.tips + self.tip_velocities * age[:, None], self.tip_velocities, elapsed)
         stamp = now.to_msg()
         pose = PoseStamped(pose=pose_to_msg(self.part.state.pose))
         pose.header.stamp, pose.header.frame_id = stamp, "world"

@@ -1,0 +1,62 @@
+"""Read a recorded bag back (mcap + mcap-ros2-support, independent of rclpy) into numpy series, SI units."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+
+def _time(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+@dataclass
+class MergeRecording:
+    """Series keyed by topic; times in s since the epoch from the message headers."""
+
+    path: Path
+    message_counts: dict[str, int] = field(default_factory=dict)
+    part_time: list = field(default_factory=list)
+    part_position: list = field(default_factory=list)
+    part_quaternion: list = field(default_factory=list)
+    force_time: list = field(default_factory=list)
+    axis_force: list = field(default_factory=list)
+    internal_force: list = field(default_factory=list)
+    joint_time: dict[str, list] = field(default_factory=dict)
+    joint_position: dict[str, list] = field(default_factory=dict)
+    joint_velocity: dict[str, list] = field(default_factory=dict)
+    plan_events: list = field(default_factory=list)
+
+
+def mcap_file(bag: Path) -> Path:
+    bag = Path(bag)
+    return bag if bag.suffix == ".mcap" else next(iter(sorted(bag.glob("*.mcap"))))
+
+
+def read_recording(bag: Path) -> MergeRecording:
+    recording = MergeRecording(Path(bag))
+    with mcap_file(bag).open("rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, channel, _, msg in reader.iter_decoded_messages():
+            topic = channel.topic
+            recording.message_counts[topic] = recording.message_counts.get(topic, 0) + 1
+            if topic == "/part/pose":
+                recording.part_time.append(_time(msg.header.stamp))
+                p, q = msg.pose.position, msg.pose.orientation
+                recording.part_position.append([p.x, p.y, p.z])
+                recording.part_quaternion.append([q.x, q.y, q.z, q.w])
+            elif topic == "/part/ball_joint_forces":
+                recording.force_time.append(_time(msg.header.stamp))
+                recording.axis_force.append(list(msg.axis_force))
+                recording.internal_force.append(list(msg.internal_force))
+            elif topic.endswith("/joint_states") and topic.startswith("/positioner_"):
+                name = topic.split("/")[1]
+                recording.joint_time.setdefault(name, []).append(_time(msg.header.stamp))
+                recording.joint_position.setdefault(name, []).append(list(msg.position))
+                recording.joint_velocity.setdefault(name, []).append(list(msg.velocity))
+            elif topic == "/plan_merge/events":
+                recording.plan_events.append(msg)
+    return recording

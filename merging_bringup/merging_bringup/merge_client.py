@@ -1,0 +1,79 @@
+"""The operator side of the graph: a node in its own context and spin thread that waits for the system, calls
+/plan_merge and watches the part. Used by merging-demo, merging-bringup and merging-request."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.executors import SingleThreadedExecutor
+
+from merging_interfaces.msg import BallJointForces, MergePlan
+from merging_interfaces.srv import PlanMerge
+from merging_planner_node.planning.pose import Pose
+from merging_planner_node.ros_conversions import pose_from_msg
+
+
+class MergeClient:
+    def __init__(self, name: str = "merging_operator"):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.part_pose: Pose | None = None
+        self.peak_internal_force = 0.0
+        self.node.create_subscription(PoseStamped, "/part/pose", self._on_pose, 10)
+        self.node.create_subscription(BallJointForces, "/part/ball_joint_forces", self._on_forces, 10)
+        self.plan_client = self.node.create_client(PlanMerge, "/plan_merge")
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self.executor.spin)
+        self.thread.start()
+
+    def _on_pose(self, msg: PoseStamped) -> None:
+        self.part_pose = pose_from_msg(msg.pose, "/part/pose")
+
+    def _on_forces(self, msg: BallJointForces) -> None:
+        self.peak_internal_force = max(self.peak_internal_force, msg.peak_internal_force)
+
+    def wait_until(self, predicate, timeout: float, what: str):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return
+            time.sleep(0.05)
+        raise TimeoutError(f"timed out after {timeout:.0f} s waiting for {what}")
+
+    def recorded(self, topics: list[str]) -> bool:
+        """True when the recorder subscribes to every one of topics."""
+        return all(
+            any(info.node_name == "recorder" for info in self.node.get_subscriptions_info_by_topic(topic))
+            for topic in topics
+        )
+
+    def wait_ready(self, positioners: list[str], timeout: float = 60.0, recording: bool = True) -> None:
+        self.wait_until(lambda: self.plan_client.service_is_ready(), timeout, "/plan_merge")
+        self.wait_until(lambda: self.part_pose is not None, timeout, "/part/pose")
+        if recording:
+            topics = ["/part/pose", "/part/ball_joint_forces", "/plan_merge/events"]
+            for name in positioners:
+                topics += [
+                    f"/{name}/{t}"
+                    for t in ("joint_states", "joint_trajectory", "ball_joint_wrench", "controller_state")
+                ]
+            self.wait_until(lambda: self.recorded(topics), timeout, "the recorder to subscribe to every topic")
+
+    def plan_merge(self, request: PlanMerge.Request, timeout: float = 30.0) -> MergePlan:
+        future = self.plan_client.call_async(request)
+        self.wait_until(future.done, timeout, "the /plan_merge answer")
+        return future.result().plan
+
+    def now(self) -> float:
+        return self.node.get_clock().now().nanoseconds * 1e-9
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.thread.join(10.0)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)

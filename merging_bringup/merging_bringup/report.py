@@ -1,0 +1,178 @@
+"""merging-report: PNG plots and a markdown summary of a recorded merge, from the bag alone.
+
+Pose error over time, axis positions and velocities against their limits, ball-joint (axis) forces planned vs
+simulated, internal force, and the merge's timeline. Writes <bag>/report.md and <bag>/*.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from merging_planner_node.planning.system_model import default_model_path, load_model
+
+from .bag_reader import MergeRecording, read_recording
+
+STEADY_MARGIN = 0.5  # s trimmed from both ends of each phase for the "steady motion" comparison
+
+
+def _seconds(value) -> float:
+    return value.sec + value.nanosec * 1e-9
+
+
+def executed_plan(recording: MergeRecording):
+    """The last PlanMergeEvent that was executed successfully, or None."""
+    executed = [e for e in recording.plan_events if e.plan.success and e.request.execute]
+    return executed[-1] if executed else None
+
+
+def planned_axis_forces(event, times: np.ndarray) -> np.ndarray:
+    """(n, 12) planned axis forces (trajectory effort, N) interpolated at absolute times (s)."""
+    start = _seconds(event.plan.start_time)
+    columns = []
+    for trajectory in event.plan.trajectories:
+        point_times = np.array([_seconds(p.time_from_start) for p in trajectory.points]) + start
+        efforts = np.array([list(p.effort) for p in trajectory.points])
+        columns += [np.interp(times, point_times, efforts[:, k]) for k in range(3)]
+    return np.column_stack(columns)
+
+
+def write_report(bag: Path, config: str | None = None) -> Path:
+    bag = Path(bag)
+    model = load_model(config or default_model_path())
+    recording = read_recording(bag)
+    event = executed_plan(recording)
+    lines = [f"# Merge report: {bag.name}", ""]
+    t0 = _seconds(event.plan.start_time) if event else (recording.part_time[0] if recording.part_time else 0.0)
+    lines += ["## Timeline", "", "| time s (from motion start) | event |", "|---|---|"]
+    for e in recording.plan_events:
+        lines.append(f"| {_seconds(e.header.stamp) - t0:.3f} | /plan_merge answered: {e.plan.message} |")
+    if event:
+        align, dock = event.plan.alignment_duration, event.plan.docking_duration
+        lines += [
+            "| 0.000 | motion starts (common start of all 4 trajectories) |",
+            f"| {align:.3f} | standoff reached |",
+        ]
+        if dock > 0:
+            lines.append(f"| {align + dock:.3f} | docked at the target |")
+    lines.append("")
+
+    figures = []
+    if recording.part_time and event:
+        target = event.request.target_pose
+        target_position = np.array([target.position.x, target.position.y, target.position.z])
+        target_rotation = Rotation.from_quat(
+            [target.orientation.x, target.orientation.y, target.orientation.z, target.orientation.w]
+        )
+        t = np.array(recording.part_time) - t0
+        position_error = np.linalg.norm(np.array(recording.part_position) - target_position, axis=1)
+        angle_error = (Rotation.from_quat(recording.part_quaternion).inv() * target_rotation).magnitude()
+        figure, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
+        top.semilogy(t, np.maximum(position_error * 1e3, 1e-6))
+        top.axhline(0.1, color="r", ls="--", label="0.1 mm")
+        top.set_ylabel("position error mm")
+        top.legend()
+        bottom.semilogy(t, np.maximum(np.degrees(angle_error), 1e-8))
+        bottom.axhline(0.001, color="r", ls="--", label="0.001 deg")
+        bottom.set_ylabel("attitude error deg")
+        bottom.set_xlabel("time s from motion start")
+        bottom.legend()
+        figures.append(("pose_error.png", figure, "Part pose error to the target"))
+        lines += [
+            "## Result",
+            "",
+            f"- final position error: {position_error[-1] * 1e3:.4f} mm (target 0.1 mm)",
+            f"- final attitude error: {np.degrees(angle_error[-1]):.6f} deg (target 0.001 deg)",
+        ]
+
+    if recording.joint_time:
+        v_max = model.axis_limit("v_max")
+        figure, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 7))
+        for positioner in model.positioners:
+            if positioner.name not in recording.joint_time:
+                continue
+            t = np.array(recording.joint_time[positioner.name]) - t0
+            positions = np.array(recording.joint_position[positioner.name])
+            velocities = np.array(recording.joint_velocity[positioner.name])
+            for k, axis in enumerate("xyz"):
+                axes[0].plot(t, positions[:, k] * 1e3, label=f"{positioner.name}_{axis}")
+                axes[1].plot(t, velocities[:, k] * 1e3)
+        axes[1].axhline(v_max.max() * 1e3, color="r", ls="--", label="v_max")
+        axes[1].axhline(-v_max.max() * 1e3, color="r", ls="--")
+        axes[0].set_ylabel("axis position mm")
+        axes[1].set_ylabel("axis velocity mm/s")
+        axes[1].set_xlabel("time s from motion start")
+        axes[0].legend(fontsize=6, ncol=4)
+        axes[1].legend()
+        figures.append(("axes.png", figure, "Axis positions and velocities (limits dashed)"))
+
+    if recording.force_time and event:
+        times = np.array(recording.force_time)
+        simulated = np.array(recording.axis_force)
+        planned = planned_axis_forces(event, times)
+        internal = np.abs(np.array(recording.internal_force)).max(axis=1)
+        t = times - t0
+        figure, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 9))
+        for k, name in enumerate(model.joint_names):
+            if name.endswith("_z"):
+                axes[0].plot(t, simulated[:, k] / 1e3, label=f"{name} sim")
+                axes[0].plot(t, planned[:, k] / 1e3, "--", label=f"{name} plan")
+            else:
+                axes[1].plot(t, simulated[:, k], label=f"{name} sim")
+                axes[1].plot(t, planned[:, k], "--")
+        axes[2].plot(t, internal)
+        axes[0].set_ylabel("z axis force kN")
+        axes[1].set_ylabel("x/y axis force N")
+        axes[2].set_ylabel("peak internal force N")
+        axes[2].set_xlabel("time s from motion start")
+        axes[0].legend(fontsize=6, ncol=2)
+        figures.append(("forces.png", figure, "Axis forces, simulated vs planned, and internal force"))
+        static_load = model.part_mass * abs(model.gravity[2]) / 4.0
+        steady = np.zeros(len(t), dtype=bool)
+        phase_start = 0.0
+        for phase in (event.plan.alignment_duration, event.plan.docking_duration):
+            if phase > 2 * STEADY_MARGIN:
+                steady |= (t >= phase_start + STEADY_MARGIN) & (t <= phase_start + phase - STEADY_MARGIN)
+            phase_start += phase
+        if steady.any():
+            deviation = np.abs(simulated[steady] - planned[steady]).max()
+            lines.append(
+                f"- simulated vs planned axis forces in steady motion: max deviation {deviation:.1f} N = "
+                f"{deviation / static_load * 100:.2f} % of the static load {static_load:.0f} N (target 2 %)"
+            )
+        lines.append(f"- peak internal force: {internal.max():.1f} N")
+    lines += ["", "## Recorded topics", "", "| topic | messages |", "|---|---|"]
+    lines += [f"| {topic} | {count} |" for topic, count in sorted(recording.message_counts.items())]
+    lines.append("")
+    for file_name, figure, caption in figures:
+        figure.tight_layout()
+        figure.savefig(bag / file_name, dpi=90)
+        plt.close(figure)
+        lines += [f"## {caption}", "", f"![{caption}]({file_name})", ""]
+    report = bag / "report.md"
+    report.write_text("\n".join(lines))
+    return report
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="merging-report", description=__doc__)
+    parser.add_argument("bag", type=Path, help="bag directory (with metadata.yaml) or .mcap file")
+    parser.add_argument("--config", help="system YAML (default: the shipped fuselage_section.yaml)")
+    args = parser.parse_args(argv)
+    if not args.bag.exists():
+        print(f"merging-report: {args.bag} does not exist", file=sys.stderr)
+        return 2
+    print(write_report(args.bag if args.bag.is_dir() else args.bag.parent, args.config))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
