@@ -17,6 +17,8 @@ from merging_planner_node.planning.system_model import default_model_path, load_
 from .backend import SimServoBackend
 from .joint_trajectory import AxisState, RejectedTrajectoryError, accept_trajectory
 
+MAX_LOOP_GAP = 0.25  # s: a longer stall of this process is not caught up by the simulated servo
+
 
 def _point(state: AxisState) -> JointTrajectoryPoint:
     return JointTrajectoryPoint(
@@ -95,9 +97,7 @@ class AxisDriverNode(Node):
                 self.trajectory = None
                 self.status = (DriverStatus.IDLE, "trajectory finished")
         # The simulated servo advances by the real elapsed time, so that it keeps pace with the wall clock.
-        elapsed = (
-            self.period if self.last_loop_time is None else min(max(now - self.last_loop_time, 0.0), 5 * self.period)
-        )
+        elapsed = self.period if self.last_loop_time is None else min(max(now - self.last_loop_time, 0.0), MAX_LOOP_GAP)
         self.last_loop_time = now
         self.backend.write(reference, elapsed)
         measured = self.backend.read()

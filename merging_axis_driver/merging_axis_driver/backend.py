@@ -28,19 +28,22 @@ class SimServoBackend:
     state at that time.
     """
 
-    def __init__(self, initial_position: np.ndarray, bandwidth: float = 30.0, damping: float = 1.0, substeps: int = 10):
+    def __init__(
+        self, initial_position: np.ndarray, bandwidth: float = 30.0, damping: float = 1.0, max_step: float = 1e-3
+    ):
         self.position = np.array(initial_position, dtype=float)
         self.velocity = np.zeros(3)
         self.acceleration = np.zeros(3)
         self.bandwidth = bandwidth
         self.damping = damping
-        self.substeps = substeps
+        self.max_step = max_step
 
     def write(self, setpoint: AxisState, period: float) -> None:
-        h = period / self.substeps
+        steps = max(1, int(np.ceil(period / self.max_step)))
+        h = period / steps
         w, z = self.bandwidth, self.damping
-        for k in range(self.substeps):
-            reference = setpoint.position + setpoint.velocity * ((k + 1) * h - period)
+        for k in range(steps):
+            reference = setpoint.position + setpoint.velocity * (k * h - period)  # at the sub-step start
             self.acceleration = w * w * (reference - self.position) + 2.0 * z * w * (setpoint.velocity - self.velocity)
             self.velocity = self.velocity + self.acceleration * h
             self.position = self.position + self.velocity * h

@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 from geometry_msgs.msg import PoseStamped, Vector3, WrenchStamped
 from rclpy.node import Node
-from sensor_msgs.msg import JointState
 
-from merging_interfaces.msg import BallJointForces
+from merging_interfaces.msg import BallJointForces, JointTrajectoryControllerState
 from merging_planner_node.node_runner import run_node
 from merging_planner_node.planning.kinematics import ball_joint_positions
 from merging_planner_node.planning.pose import Pose
@@ -16,7 +15,8 @@ from merging_planner_node.ros_conversions import pose_to_msg
 
 from .part_dynamics import CompliantPart
 
-MAX_TIP_AGE = 0.05  # s: older tip states are not extrapolated further
+MAX_TIP_AGE = 0.25  # s: older tip states are not extrapolated further
+MAX_STEP_GAP = 0.25  # s: a longer stall of this process is not caught up
 
 
 class PartSimNode(Node):
@@ -39,11 +39,14 @@ class PartSimNode(Node):
         self.names = [p.name for p in self.model.positioners]
         self.tips = ball_joint_positions(self.model, initial)
         self.tip_velocities = np.zeros((4, 3))
+        self.tip_accelerations = np.zeros((4, 3))
         self.tip_stamps = np.full(4, np.nan)  # s, header stamps of the joint states the tips come from
         self.period = 1.0 / float(self.get_parameter("rate").value)
         self.last_step = None
         for index, name in enumerate(self.names):
-            self.create_subscription(JointState, f"/{name}/joint_states", self._tip_callback(index), 10)
+            self.create_subscription(
+                JointTrajectoryControllerState, f"/{name}/controller_state", self._tip_callback(index), 10
+            )
         self.pose_publisher = self.create_publisher(PoseStamped, "/part/pose", 10)
         self.forces_publisher = self.create_publisher(BallJointForces, "/part/ball_joint_forces", 10)
         self.wrench_publishers = [
@@ -55,21 +58,24 @@ class PartSimNode(Node):
     def _tip_callback(self, index: int):
         base = self.model.axis_bases[index]
 
-        def on_joint_state(msg: JointState) -> None:
-            self.tips[index] = base + np.asarray(msg.position[:3])
-            self.tip_velocities[index] = np.asarray(msg.velocity[:3]) if len(msg.velocity) >= 3 else 0.0
+        def on_controller_state(msg: JointTrajectoryControllerState) -> None:
+            feedback = msg.feedback
+            self.tips[index] = base + np.asarray(feedback.positions[:3])
+            self.tip_velocities[index] = feedback.velocities[:3]
+            self.tip_accelerations[index] = feedback.accelerations[:3]
             self.tip_stamps[index] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
-        return on_joint_state
+        return on_controller_state
 
     def _step(self) -> None:
         now = self.get_clock().now()
         seconds = now.nanoseconds * 1e-9
-        elapsed = self.period if self.last_step is None else min(max(seconds - self.last_step, 0.0), 5 * self.period)
+        elapsed = self.period if self.last_step is None else min(max(seconds - self.last_step, 0.0), MAX_STEP_GAP)
         self.last_step = seconds
-        # Each driver samples at its own instants: carry every tip to the start of this step with its velocity.
-        age = np.clip(np.nan_to_num(seconds - elapsed - self.tip_stamps, nan=0.0), -MAX_TIP_AGE, MAX_TIP_AGE)
-        self.part.step(self.tips + self.tip_velocities * age[:, None], self.tip_velocities, elapsed)
+        # Each driver samples at its own instants: carry every measured tip state to the start of this step.
+        age = np.clip(np.nan_to_num(seconds - elapsed - self.tip_stamps, nan=0.0), -MAX_TIP_AGE, MAX_TIP_AGE)[:, None]
+        tips = self.tips + self.tip_velocities * age + self.tip_accelerations * age**2 / 2
+        self.part.step(tips, self.tip_velocities + self.tip_accelerations * age, elapsed)
         stamp = now.to_msg()
         pose = PoseStamped(pose=pose_to_msg(self.part.state.pose))
         pose.header.stamp, pose.header.frame_id = stamp, "world"
