@@ -51,6 +51,7 @@ class AxisDriverNode(Node):
         self.trajectory = None
         self.hold_position = self.backend.read().position
         self.last_loop_time = None
+        self.sequence = 0
         self.status = (DriverStatus.IDLE, "no trajectory")
         self.joint_state_publisher = self.create_publisher(JointState, "joint_states", 10)
         self.controller_state_publisher = self.create_publisher(JointTrajectoryControllerState, "controller_state", 10)
@@ -124,7 +125,10 @@ class AxisDriverNode(Node):
             )
         )
         self.controller_state_publisher.publish(controller)
-        status = DriverStatus(positioner=self.positioner, state=self.status[0], message=self.status[1])
+        status = DriverStatus(
+            positioner=self.positioner, sequence=self.sequence, state=self.status[0], message=self.status[1]
+        )
+        self.sequence += 1
         status.header.stamp = stamp
         status.trajectory_time = -1.0 if self.trajectory is None else now - self.trajectory.start_time
         self.status_publisher.publish(status)

@@ -7,6 +7,7 @@ uint8 HOLDING=3     # stopped after a fault or a stop; needs a new trajectory
 uint8 FAULT=4       # backend fault
 
 std_msgs/Header header
+uint64 sequence           # counts up by one per message from 0: gaps in a recording are lost messages
 string positioner          # positioner_<i>
 uint8 state
 string message             # why the state was entered

@@ -23,7 +23,7 @@ class PartSimNode(Node):
     def __init__(self):
         super().__init__("part_sim")
         self.declare_parameter("system_file", str(default_model_path()))
-        self.declare_parameter("rate", 200.0)  # Hz of integration steps and publishing
+        self.declare_parameter("rate", 100.0)  # Hz of integration steps and publishing
         self.declare_parameter("stiffness", 1e7)  # N/m per axis of each ball joint (10 N/um)
         self.declare_parameter("damping_ratio", 0.7)
         self.declare_parameter("initial_pose", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])  # x y z m, qx qy qz qw
@@ -43,6 +43,7 @@ class PartSimNode(Node):
         self.tip_stamps = np.full(4, np.nan)  # s, header stamps of the joint states the tips come from
         self.period = 1.0 / float(self.get_parameter("rate").value)
         self.last_step = None
+        self.sequence = 0
         for index, name in enumerate(self.names):
             self.create_subscription(
                 JointTrajectoryControllerState, f"/{name}/controller_state", self._tip_callback(index), 10
@@ -87,7 +88,10 @@ class PartSimNode(Node):
             wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z = (float(v) for v in force)
             publisher.publish(wrench)
         moving, internal = self.part.internal_forces()
-        msg = BallJointForces(positioners=self.names, peak_internal_force=float(np.abs(internal).max()))
+        msg = BallJointForces(
+            positioners=self.names, sequence=self.sequence, peak_internal_force=float(np.abs(internal).max())
+        )
+        self.sequence += 1
         msg.header.stamp, msg.header.frame_id = stamp, "world"
         msg.force = [Vector3(x=float(f[0]), y=float(f[1]), z=float(f[2])) for f in forces]
         ram_weight = np.zeros((4, 3))
