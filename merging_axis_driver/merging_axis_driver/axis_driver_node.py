@@ -11,7 +11,7 @@ from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from merging_interfaces.msg import DriverStatus, JointTrajectoryControllerState
-from merging_planner_node.node_runner import run_node
+from merging_planner_node.node_runner import PeriodicLoop, run_node
 from merging_planner_node.planning.system_model import default_model_path, load_model
 
 from .backend import SimServoBackend
@@ -34,6 +34,7 @@ class AxisDriverNode(Node):
         self.declare_parameter("loop_rate", 100.0)  # Hz
         self.declare_parameter("servo_bandwidth", 30.0)  # rad/s of the simulated position loop
         self.declare_parameter("initial_position", [0.0, 0.0, 0.0])  # m, axis coordinates of the simulated axes
+        self.declare_parameter("realtime_priority", 0)  # SCHED_FIFO priority of the loop, 0 = normal scheduling
         self.positioner = self.get_parameter("positioner").value
         model = load_model(self.get_parameter("system_file").value)
         index = [p.name for p in model.positioners].index(self.positioner)
@@ -58,7 +59,10 @@ class AxisDriverNode(Node):
         self.status_publisher = self.create_publisher(DriverStatus, "driver_status", 10)
         self.create_subscription(JointTrajectoryMsg, "joint_trajectory", self._on_trajectory, 10)
         self.create_subscription(WrenchStamped, "ball_joint_wrench", self._on_ball_joint_wrench, 10)
-        self.create_timer(self.period, self._loop)
+        self.loop = PeriodicLoop(
+            self, self.period, self._control_step, int(self.get_parameter("realtime_priority").value)
+        )
+        self.loop.start()
         self.get_logger().info(f"ready: {self.positioner} at {1.0 / self.period:.0f} Hz")
 
     def _on_ball_joint_wrench(self, msg: WrenchStamped) -> None:
@@ -86,7 +90,7 @@ class AxisDriverNode(Node):
             return
         self.status = (DriverStatus.FOLLOWING, f"trajectory of {self.trajectory.times[-1]:.3f} s accepted")
 
-    def _loop(self) -> None:
+    def _control_step(self) -> None:
         clock_now = self.get_clock().now()
         now = clock_now.nanoseconds * 1e-9
         if self.trajectory is None:
@@ -132,6 +136,10 @@ class AxisDriverNode(Node):
         status.header.stamp = stamp
         status.trajectory_time = -1.0 if self.trajectory is None else now - self.trajectory.start_time
         self.status_publisher.publish(status)
+
+    def destroy_node(self):
+        self.loop.stop()
+        return super().destroy_node()
 
 
 def main(args=None):

@@ -52,9 +52,20 @@ class MergeClient:
             for topic in topics
         )
 
+    def drivers_connected(self, positioners: list[str]) -> bool:
+        """True when an axis driver subscribes to each positioner's trajectory topic."""
+        return all(
+            any(
+                info.node_name == "axis_driver"
+                for info in self.node.get_subscriptions_info_by_topic(f"/{name}/joint_trajectory")
+            )
+            for name in positioners
+        )
+
     def wait_ready(self, positioners: list[str], timeout: float = 60.0, recording: bool = True) -> None:
         self.wait_until(lambda: self.plan_client.service_is_ready(), timeout, "/plan_merge")
         self.wait_until(lambda: self.part_pose is not None, timeout, "/part/pose")
+        self.wait_until(lambda: self.drivers_connected(positioners), timeout, "the four axis drivers")
         if recording:
             topics = ["/part/pose", "/part/ball_joint_forces", "/plan_merge/events"]
             for name in positioners:

@@ -74,7 +74,7 @@ class System:
         )
         for positioner, position in zip(self.model.positioners, axes, strict=True):
             arguments = ["-r", f"__ns:=/{positioner.name}", "-p", f"positioner:={positioner.name}"]
-            arguments += ["-p", f"initial_position:={_list(np.round(position, 12))}"]
+            arguments += ["-p", f"initial_position:={_list(np.round(position, 12))}", "-p", "realtime_priority:=30"]
             self.nodes.append(
                 NodeProcess(
                     f"driver_{positioner.name}", ["axis_driver_node", "--ros-args", *system, *arguments], self.log_dir

@@ -10,6 +10,7 @@ int32 INVALID_DOCKING=6       # negative standoff, zero axis, non-positive creep
 int32 VERIFICATION_FAILED=7   # the sampled plan broke a limit or the rigid-body constraint
 int32 NO_MEASURED_POSE=8      # use_measured_pose requested but no /part/pose received
 int32 BUSY=9                  # execution requested while another merge is running
+int32 DRIVERS_UNAVAILABLE=10  # execution requested but some positioner driver is not connected
 int32 INTERNAL_ERROR=99
 
 bool success

@@ -2,23 +2,81 @@
 
 from __future__ import annotations
 
+import os
+import sys
+import threading
+import time
 from collections.abc import Callable
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+
+UNTAKEABLE_MESSAGE = "Unable to convert call argument"  # rclpy could not convert a received message (ros2/rclpy#848)
 
 
 def run_node(make_node: Callable[[], Node], args=None) -> None:
-    """Spin the node until Ctrl-C or SIGTERM, then destroy it and shut rclpy down (exit code 0)."""
+    """Spin the node until Ctrl-C or SIGTERM, then destroy it and shut rclpy down (exit code 0).
+
+    A message that rclpy fails to convert is dropped and logged instead of ending the process.
+    """
     rclpy.init(args=args)
     node = None
     try:
         node = make_node()
-        rclpy.spin(node)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok():
+            try:
+                executor.spin_once()
+            except RuntimeError as error:
+                if UNTAKEABLE_MESSAGE not in str(error):
+                    raise
+                node.get_logger().error(f"dropped a received message rclpy could not convert: {error}")
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+class PeriodicLoop:
+    """Calls step() every period s on its own thread, on absolute deadlines (a late call does not shift the next
+    ones), optionally under SCHED_FIFO at priority (1-99; needs root or CAP_SYS_NICE, else a warning). rclpy's
+    executor timers jitter by a period or more in Python; a control loop gets this thread instead."""
+
+    def __init__(self, node: Node, period: float, step: Callable[[], None], priority: int = 0):
+        self.node, self.period, self.step, self.priority = node, period, step, priority
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=f"{node.get_name()}_loop")
+
+    def start(self) -> None:
+        sys.setswitchinterval(5e-4)  # s: hand the GIL to the woken loop thread quickly
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(5.0)
+
+    def _run(self) -> None:
+        if self.priority > 0:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.priority))
+            except OSError as error:
+                self.node.get_logger().warning(f"real-time priority {self.priority} not applied ({error})")
+        deadline = time.monotonic()
+        while not self._stop.is_set() and self.node.context.ok():
+            try:
+                self.step()
+            except Exception:
+                if self.node.context.ok():
+                    raise
+                return  # shutdown raced the step: its publishers are already invalid
+            deadline += self.period
+            delay = deadline - time.monotonic()
+            if delay < 0.0:
+                deadline = time.monotonic()  # overrun: restart the schedule instead of bursting
+            elif self._stop.wait(delay):
+                break

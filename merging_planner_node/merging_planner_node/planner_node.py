@@ -26,7 +26,9 @@ class PlannerNode(Node):
         super().__init__("merging_planner")
         self.declare_parameter("system_file", str(default_model_path()))
         self.declare_parameter("start_delay", 1.0)  # s between the answer and the common trajectory start
-        self.declare_parameter("point_period", 0.02)  # s between trajectory points
+        self.declare_parameter(
+            "point_period", 0.1
+        )  # s between trajectory points (quintic interpolation error < 0.1 um)
         self.model = load_model(self.get_parameter("system_file").value)
         self.start_delay = float(self.get_parameter("start_delay").value)
         self.point_period = float(self.get_parameter("point_period").value)
@@ -54,6 +56,16 @@ class PlannerNode(Node):
                 initial = pose_from_msg(self._measured_pose, "measured part pose")
             else:
                 initial = pose_from_msg(merge.initial_pose, "initial_pose")
+            if merge.execute:
+                missing = [
+                    p.name
+                    for p, publisher in zip(self.model.positioners, self.trajectory_publishers, strict=True)
+                    if publisher.get_subscription_count() == 0
+                ]
+                if missing:
+                    raise PlanningError(
+                        ErrorCode.DRIVERS_UNAVAILABLE, f"no axis driver subscribes to the trajectory of {missing}"
+                    )
             verified = plan_merge(self.model, spec_from_request(merge, initial))
             start_ns = self.get_clock().now().nanoseconds + round(self.start_delay * 1e9) if merge.execute else 0
             response.plan = plan_to_msg(verified, self.point_period, time_msg(start_ns))

@@ -7,7 +7,7 @@ from geometry_msgs.msg import PoseStamped, Vector3, WrenchStamped
 from rclpy.node import Node
 
 from merging_interfaces.msg import BallJointForces, JointTrajectoryControllerState
-from merging_planner_node.node_runner import run_node
+from merging_planner_node.node_runner import PeriodicLoop, run_node
 from merging_planner_node.planning.kinematics import ball_joint_positions
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import default_model_path, load_model
@@ -27,6 +27,7 @@ class PartSimNode(Node):
         self.declare_parameter("stiffness", 1e7)  # N/m per axis of each ball joint (10 N/um)
         self.declare_parameter("damping_ratio", 0.7)
         self.declare_parameter("initial_pose", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])  # x y z m, qx qy qz qw
+        self.declare_parameter("realtime_priority", 0)  # SCHED_FIFO priority of the loop, 0 = normal scheduling
         self.model = load_model(self.get_parameter("system_file").value)
         values = list(self.get_parameter("initial_pose").value)
         initial = Pose.from_position_quaternion(values[:3], values[3:], "initial_pose")
@@ -37,10 +38,10 @@ class PartSimNode(Node):
             damping_ratio=float(self.get_parameter("damping_ratio").value),
         )
         self.names = [p.name for p in self.model.positioners]
-        self.tips = ball_joint_positions(self.model, initial)
-        self.tip_velocities = np.zeros((4, 3))
-        self.tip_accelerations = np.zeros((4, 3))
-        self.tip_stamps = np.full(4, np.nan)  # s, header stamps of the joint states the tips come from
+        # Per tip (stamp s, position m, velocity m/s, acceleration m/s^2), each replaced whole by one assignment:
+        # the loop thread reads them while the executor thread writes.
+        zero = np.zeros(3)
+        self.tip_states = [(np.nan, tip, zero, zero) for tip in ball_joint_positions(self.model, initial)]
         self.period = 1.0 / float(self.get_parameter("rate").value)
         self.last_step = None
         self.sequence = 0
@@ -53,7 +54,8 @@ class PartSimNode(Node):
         self.wrench_publishers = [
             self.create_publisher(WrenchStamped, f"/{n}/ball_joint_wrench", 10) for n in self.names
         ]
-        self.create_timer(self.period, self._step)
+        self.loop = PeriodicLoop(self, self.period, self._step, int(self.get_parameter("realtime_priority").value))
+        self.loop.start()
         self.get_logger().info(f"ready: part of {self.model.part_mass:.0f} kg on {len(self.names)} ball joints")
 
     def _tip_callback(self, index: int):
@@ -61,10 +63,12 @@ class PartSimNode(Node):
 
         def on_controller_state(msg: JointTrajectoryControllerState) -> None:
             feedback = msg.feedback
-            self.tips[index] = base + np.asarray(feedback.positions[:3])
-            self.tip_velocities[index] = feedback.velocities[:3]
-            self.tip_accelerations[index] = feedback.accelerations[:3]
-            self.tip_stamps[index] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            self.tip_states[index] = (
+                msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
+                base + np.asarray(feedback.positions[:3]),
+                np.asarray(feedback.velocities[:3]),
+                np.asarray(feedback.accelerations[:3]),
+            )
 
         return on_controller_state
 
@@ -74,9 +78,12 @@ class PartSimNode(Node):
         elapsed = self.period if self.last_step is None else min(max(seconds - self.last_step, 0.0), MAX_STEP_GAP)
         self.last_step = seconds
         # Each driver samples at its own instants: carry every measured tip state to the start of this step.
-        age = np.clip(np.nan_to_num(seconds - elapsed - self.tip_stamps, nan=0.0), -MAX_TIP_AGE, MAX_TIP_AGE)[:, None]
-        tips = self.tips + self.tip_velocities * age + self.tip_accelerations * age**2 / 2
-        self.part.step(tips, self.tip_velocities + self.tip_accelerations * age, elapsed)
+        stamps, positions, velocities, accelerations = (
+            np.array(column) for column in zip(*self.tip_states, strict=True)
+        )
+        age = np.clip(np.nan_to_num(seconds - elapsed - stamps, nan=0.0), -MAX_TIP_AGE, MAX_TIP_AGE)[:, None]
+        tips = positions + velocities * age + accelerations * age**2 / 2
+        self.part.step(tips, velocities + accelerations * age, elapsed)
         stamp = now.to_msg()
         pose = PoseStamped(pose=pose_to_msg(self.part.state.pose))
         pose.header.stamp, pose.header.frame_id = stamp, "world"
@@ -100,6 +107,10 @@ class PartSimNode(Node):
         msg.min_norm_axis_force = (moving + ram_weight.reshape(12)).tolist()
         msg.internal_force = internal.tolist()
         self.forces_publisher.publish(msg)
+
+    def destroy_node(self):
+        self.loop.stop()
+        return super().destroy_node()
 
 
 def main(args=None):

@@ -16,6 +16,7 @@ class ErrorCode(IntEnum):
     VERIFICATION_FAILED = 7
     NO_MEASURED_POSE = 8
     BUSY = 9
+    DRIVERS_UNAVAILABLE = 10
     INTERNAL_ERROR = 99
 
 

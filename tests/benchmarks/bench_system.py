@@ -1,0 +1,105 @@
+"""System benchmark in simulation: PlanMerge round trip, driver loop jitter, start skew of the four drivers and
+recorder loss. Prints figures; asserts nothing. Run: source env.sh && python tests/benchmarks/bench_system.py"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import tempfile
+import time
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from merging_bringup.demo import MISALIGNMENT_DEG, MISALIGNMENT_MM, merge_request
+from merging_bringup.merge_client import MergeClient
+from merging_bringup.processes import System
+from merging_planner_node.planning.pose import Pose
+from merging_planner_node.planning.system_model import default_model_path, load_model
+
+CALLS = 50
+LOOP_PERIOD = 0.01  # s, the drivers' default 100 Hz
+
+
+def stamp(header) -> float:
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def main() -> None:
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
+    model = load_model(default_model_path())
+    initial = Pose.from_xyz_angles(np.array(MISALIGNMENT_MM) * 1e-3, np.radians(MISALIGNMENT_DEG))
+    root = Path(tempfile.mkdtemp(prefix="merging_bench_"))
+    run = datetime.utcnow().strftime("bench_%Y%m%d_%H%M%S")
+    (root / "logs").mkdir()
+    system = System(model, str(default_model_path()), initial, root, run, root / "logs")
+    system.start()
+    client = MergeClient("merging_benchmark")
+    try:
+        client.wait_ready([p.name for p in model.positioners])
+        request = merge_request("time_optimal", 0.005, 0.002)
+        request.request.execute = False
+        latencies = []
+        for _ in range(CALLS):
+            started = time.perf_counter()
+            plan = client.plan_merge(request)
+            latencies.append(time.perf_counter() - started)
+            assert plan.success, plan.message
+        plan = client.plan_merge(merge_request("time_optimal", 0.005, 0.002))
+        start = plan.start_time.sec + plan.start_time.nanosec * 1e-9
+        duration = plan.duration.sec + plan.duration.nanosec * 1e-9
+        while client.now() < start + duration + 1.0:
+            time.sleep(0.1)
+    finally:
+        client.close()
+        codes = system.stop()
+
+    periods, first_motion, sequences, counts = {}, {}, {}, {}
+    with next(system.bag_directory.glob("*.mcap")).open("rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, channel, _, msg in reader.iter_decoded_messages():
+            topic = channel.topic
+            counts[topic] = counts.get(topic, 0) + 1
+            if topic.endswith("/driver_status"):
+                periods.setdefault(topic, []).append(stamp(msg.header))
+                sequences.setdefault(topic, []).append(msg.sequence)
+            elif topic == "/part/ball_joint_forces":
+                sequences.setdefault(topic, []).append(msg.sequence)
+            elif (
+                topic.endswith("/controller_state")
+                and topic not in first_motion
+                and stamp(msg.header) >= start
+                and np.abs(msg.reference.velocities).max() > 0.0
+            ):
+                first_motion[topic] = stamp(msg.header)
+    jitter = np.concatenate([np.abs(np.diff(t) - LOOP_PERIOD) for t in periods.values()])
+    skew = max(first_motion.values()) - min(first_motion.values())
+    print(
+        f"system benchmark, {len(system.nodes)} node processes on {os.cpu_count()} cores; exit codes {set(codes.values())}"
+    )
+    print(f"{'figure':<46}{'measured':>14}{'target':>12}")
+    print(f"{'PlanMerge round trip median (ms)':<46}{statistics.median(latencies) * 1e3:>14.1f}{'<= 50':>12}")
+    print(f"{'PlanMerge round trip p99 (ms)':<46}{np.percentile(latencies, 99) * 1e3:>14.1f}{'':>12}")
+    print(f"{'driver loop period jitter p99 (ms)':<46}{np.percentile(jitter, 99) * 1e3:>14.2f}{'<= 2':>12}")
+    print(f"{'driver loop period jitter max (ms)':<46}{jitter.max() * 1e3:>14.2f}{'':>12}")
+    print(f"{'start skew of the first moving setpoints (ms)':<46}{skew * 1e3:>14.2f}{'<= 2':>12}")
+    print(
+        f"{'  (first setpoint after the common start, ms)':<46}{(min(first_motion.values()) - start) * 1e3:>14.2f}{'':>12}"
+    )
+    for topic, values in sorted(sequences.items()):
+        expected = values[-1] - values[0] + 1
+        print(f"{'lost on ' + topic:<46}{expected - len(values):>14d}{'0':>12}")
+    for index in range(1, 5):
+        status = counts[f"/positioner_{index}/driver_status"]
+        for sibling in ("joint_states", "controller_state"):
+            topic = f"/positioner_{index}/{sibling}"
+            print(f"{'recorded ' + topic + ' vs driver_status':<46}{counts[topic] - status:>14d}{'0':>12}")
+    print(f"bag: {system.bag_directory}")
+
+
+if __name__ == "__main__":
+    main()
