@@ -34,8 +34,10 @@ class SimServoBackend:
         self.position = np.array(initial_position, dtype=float)
         self.velocity = np.zeros(3)
         self.acceleration = np.zeros(3)
-        self.bandwidth = bandwidth
+        self.bandwidth = np.full(3, bandwidth)
         self.damping = damping
+        self.stalled = np.zeros(3, dtype=bool)
+        self.feedforward = np.ones(3)
         self.max_step = max_step
 
     def write(self, setpoint: AxisState, period: float) -> None:
@@ -44,9 +46,21 @@ class SimServoBackend:
         w, z = self.bandwidth, self.damping
         for k in range(steps):
             reference = setpoint.position + setpoint.velocity * (k * h - period)  # at the sub-step start
-            self.acceleration = w * w * (reference - self.position) + 2.0 * z * w * (setpoint.velocity - self.velocity)
-            self.velocity = self.velocity + self.acceleration * h
+            self.acceleration = w * w * (reference - self.position) + 2.0 * z * w * (
+                self.feedforward * setpoint.velocity - self.velocity
+            )
+            self.acceleration[self.stalled] = 0.0
+            self.velocity = np.where(self.stalled, 0.0, self.velocity + self.acceleration * h)
             self.position = self.position + self.velocity * h
 
     def read(self) -> AxisState:
         return AxisState(self.position.copy(), self.velocity.copy(), self.acceleration.copy())
+
+    def inject(self, kind: str, axis: int, lag_factor: float) -> None:
+        """Simulated faults: 'stall' jams the axis where it is; 'lag' divides its bandwidth by lag_factor and drops
+        its velocity feed-forward, so that its following error grows to about 2 v / bandwidth."""
+        if kind == "stall":
+            self.stalled[axis] = True
+        else:
+            self.bandwidth[axis] /= lag_factor
+            self.feedforward[axis] = 0.0

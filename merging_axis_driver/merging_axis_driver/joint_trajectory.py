@@ -52,6 +52,7 @@ class JointTrajectory:
     velocities: np.ndarray
     accelerations: np.ndarray
     state_at_receipt: AxisState
+    efforts: np.ndarray | None = None  # (n, 3) N, planned axis forces, interpolated linearly (as jtc does)
 
     @property
     def end_time(self) -> float:
@@ -70,6 +71,13 @@ class JointTrajectory:
             self._point(k - 1), self._point(k), self.times[k] - self.times[k - 1], t - self.times[k - 1]
         )
 
+    def planned_effort(self, now: float) -> np.ndarray | None:
+        """(3,) planned axis forces at now (N), or None when the trajectory carries none."""
+        if self.efforts is None:
+            return None
+        t = now - self.start_time
+        return np.array([np.interp(t, self.times, self.efforts[:, j]) for j in range(3)])
+
     def _point(self, k: int) -> AxisState:
         return AxisState(self.positions[k], self.velocities[k], self.accelerations[k])
 
@@ -85,6 +93,7 @@ def accept_trajectory(
     now: float,
     state: AxisState,
     stroke: tuple[np.ndarray, np.ndarray],
+    efforts: list[list[float]] | None = None,
 ) -> JointTrajectory:
     """Validate a trajectory message's content and return it in expected_joints order; stamp 0 means now."""
     if not joint_names:
@@ -106,10 +115,12 @@ def accept_trajectory(
     if times_array[0] < 0.0:
         raise RejectedTrajectoryError(f"time_from_start of point 0 is negative ({times_array[0]} s)")
     arrays = {}
+    efforts = efforts if efforts is not None else [[]] * len(times)
     for name, values, required in (
         ("positions", positions, True),
         ("velocities", velocities, False),
         ("accelerations", accelerations, False),
+        ("efforts", efforts, False),
     ):
         for k, row in enumerate(values):
             if len(row) not in ((3,) if required else (0, 3)):
@@ -117,7 +128,7 @@ def accept_trajectory(
                     f"point {k}: {name} has {len(row)} values, expected {len(expected_joints)}"
                 )
         if not required and all(len(row) == 0 for row in values):
-            arrays[name] = np.zeros((len(times), 3))
+            arrays[name] = None if name == "efforts" else np.zeros((len(times), 3))
             continue
         if any(len(row) == 0 for row in values):
             raise RejectedTrajectoryError(f"{name} given on some points only")
@@ -141,5 +152,5 @@ def accept_trajectory(
     if start + times_array[-1] < now:
         raise RejectedTrajectoryError(f"trajectory ends {now - start - times_array[-1]:.3f} s in the past")
     return JointTrajectory(
-        start, times_array, arrays["positions"], arrays["velocities"], arrays["accelerations"], state
+        start, times_array, arrays["positions"], arrays["velocities"], arrays["accelerations"], state, arrays["efforts"]
     )

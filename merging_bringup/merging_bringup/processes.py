@@ -69,7 +69,9 @@ class System:
         )
         self.nodes.append(
             NodeProcess(
-                "part_sim", ["part_sim_node", "--ros-args", *system, "-p", f"initial_pose:={pose}"], self.log_dir
+                "part_sim",
+                ["part_sim_node", "--ros-args", *system, "-p", f"initial_pose:={pose}", "-p", "realtime_priority:=40"],
+                self.log_dir,
             )
         )
         for positioner, position in zip(self.model.positioners, axes, strict=True):

@@ -62,8 +62,10 @@ class PeriodicLoop:
 
     def _run(self) -> None:
         if self.priority > 0:
+            # Every thread of the process: the loop, the executor and the DDS threads that deliver heartbeats.
             try:
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.priority))
+                for task in os.listdir("/proc/self/task"):
+                    os.sched_setscheduler(int(task), os.SCHED_FIFO, os.sched_param(self.priority))
             except OSError as error:
                 self.node.get_logger().warning(f"real-time priority {self.priority} not applied ({error})")
         deadline = time.monotonic()

@@ -78,7 +78,7 @@ class CompliantPart:
         joints, joint_velocities = self.ball_joints()
         return self.preload + self.stiffness * (tips - joints) + self.damping * (tip_velocities - joint_velocities)
 
-    def step(self, tips: np.ndarray, tip_velocities: np.ndarray, duration: float, max_step: float = 2.5e-3) -> None:
+    def step(self, tips: np.ndarray, tip_velocities: np.ndarray, duration: float, max_step: float = 5e-3) -> None:
         """Advance by duration s with the tips moving linearly at tip_velocities from tips."""
         steps = max(1, int(np.ceil(duration / max_step)))
         h = duration / steps

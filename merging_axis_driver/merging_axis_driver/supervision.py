@@ -1,0 +1,71 @@
+"""Fault detection of one driver, ROS-free: any of these starts a coordinated path-consistent stop.
+
+- following error |reference - measured| above the path tolerance on any axis;
+- a peer driver's heartbeat (its DriverStatus) older than the heartbeat timeout while moving;
+- the ball-joint force feed from the part older than the timeout while moving;
+- an axis drive force above its limit;
+- an axis drive force that departs from the planned one by more than the internal-force alarm (the signature of
+  axes that no longer move together: about stiffness x speed, 50 kN/s with the default cell).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SupervisionLimits:
+    path_tolerance: float = 2e-4  # m
+    heartbeat_timeout: float = 0.05  # s
+    force_limits: np.ndarray | None = None  # (3,) N
+    internal_force_alarm: float = 1000.0  # N beyond the planned axis force
+
+
+def detect_fault(
+    limits: SupervisionLimits,
+    joint_names: list[str],
+    following_error: np.ndarray,
+    axis_force: np.ndarray,
+    now: float,
+    peer_heartbeats: dict[str, float],
+    force_feed_time: float | None,
+    planned_force: np.ndarray | None = None,
+) -> str | None:
+    """A message naming the value and the limit, or None. Times in s on the common clock."""
+    error = np.abs(following_error)
+    worst = int(np.argmax(error))
+    if error[worst] > limits.path_tolerance:
+        return (
+            f"{joint_names[worst]}: following error {error[worst] * 1e3:.3f} mm exceeds the path tolerance "
+            f"{limits.path_tolerance * 1e3:.3f} mm"
+        )
+    for peer, last in sorted(peer_heartbeats.items()):
+        if now - last > limits.heartbeat_timeout:
+            return (
+                f"heartbeat of {peer} missing for {(now - last) * 1e3:.0f} ms "
+                f"(timeout {limits.heartbeat_timeout * 1e3:.0f} ms)"
+            )
+    if force_feed_time is not None and now - force_feed_time > limits.heartbeat_timeout:
+        return (
+            f"ball-joint force feed missing for {(now - force_feed_time) * 1e3:.0f} ms "
+            f"(timeout {limits.heartbeat_timeout * 1e3:.0f} ms)"
+        )
+    if limits.force_limits is not None:
+        ratio = np.abs(axis_force) / limits.force_limits
+        worst = int(np.argmax(ratio))
+        if ratio[worst] > 1.0:
+            return (
+                f"{joint_names[worst]}: axis force {axis_force[worst]:.0f} N exceeds its limit "
+                f"{limits.force_limits[worst]:.0f} N"
+            )
+    if planned_force is not None and force_feed_time is not None:
+        excess = np.abs(axis_force - planned_force)
+        worst = int(np.argmax(excess))
+        if excess[worst] > limits.internal_force_alarm:
+            return (
+                f"{joint_names[worst]}: axis force {axis_force[worst]:.0f} N departs from the planned "
+                f"{planned_force[worst]:.0f} N by {excess[worst]:.0f} N (alarm {limits.internal_force_alarm:.0f} N)"
+            )
+    return None
