@@ -21,6 +21,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "merging-bag-recover = merging_bringup.bag_recover:main",
             "merging-report = merging_bringup.report:main",
             "recorder_node = merging_bringup.recorder_node:main",
             "merging-demo = merging_bringup.demo:main",

@@ -47,10 +47,13 @@ class BagWriter:
         self._writer = Writer(self._stream, chunk_size=CHUNK_SIZE, compression=CompressionType.NONE)
         self._writer.start(profile="ros2", library="merging_bringup recorder")
 
-    def add_topic(self, name: str, type_name: str, qos_profiles: list[dict], type_hash: str) -> None:
+    def add_topic(
+        self, name: str, type_name: str, qos_profiles: list[dict], type_hash: str, definition: bytes | None = None
+    ) -> None:
+        """definition: the ros2msg schema text; built from the installed .msg files when not given."""
         if type_name not in self._schemas:
             self._schemas[type_name] = self._writer.register_schema(
-                name=type_name, encoding="ros2msg", data=schema_text(type_name).encode()
+                name=type_name, encoding="ros2msg", data=definition or schema_text(type_name).encode()
             )
         channel = self._writer.register_channel(
             topic=name,
@@ -67,6 +70,7 @@ class BagWriter:
         """data: CDR bytes with the encapsulation header; times in ns since the epoch (never 0)."""
         record = self.topics[topic]
         self._writer.add_message(record.channel_id, log_time=log_time, data=data, publish_time=publish_time)
+        self._stream.flush()  # a finished chunk goes to disk at once: a killed recorder loses only the open chunk
         record.message_count += 1
         self.start_time = log_time if self.start_time is None else min(self.start_time, log_time)
         self.end_time = max(self.end_time, log_time)
