@@ -14,6 +14,7 @@ from merging_interfaces.msg import DriverStatus, JointTrajectoryControllerState
 from merging_interfaces.msg import PathStop as PathStopMsg
 from merging_planner_node.node_runner import PeriodicLoop, run_node
 from merging_planner_node.planning.system_model import default_model_path, load_model
+from merging_planner_node.qos import STATE_QOS
 
 from .backend import SimServoBackend
 from .faults import LAG_FACTOR, parse_fault
@@ -41,7 +42,7 @@ class AxisDriverNode(Node):
         self.declare_parameter("positioner", "positioner_1")
         self.declare_parameter("system_file", str(default_model_path()))
         self.declare_parameter("loop_rate", 100.0)  # Hz
-        self.declare_parameter("servo_bandwidth", 30.0)  # rad/s of the simulated position loop
+        self.declare_parameter("servo_bandwidth", 100.0)  # rad/s of the simulated position loop
         self.declare_parameter("initial_position", [0.0, 0.0, 0.0])  # m, axis coordinates of the simulated axes
         self.declare_parameter("realtime_priority", 0)  # SCHED_FIFO priority of the loop, 0 = normal scheduling
         self.declare_parameter("path_tolerance", 2e-4)  # m of following error that starts a coordinated stop
@@ -49,7 +50,7 @@ class AxisDriverNode(Node):
         # so the default leaves margin; the internal-force alarm catches a frozen peer first (about 20 ms).
         self.declare_parameter("heartbeat_timeout", 0.2)
         self.declare_parameter("internal_force_alarm", 1000.0)  # N of axis force beyond the planned one
-        self.declare_parameter("stop_duration", 0.08)  # s from full speed to standstill in a coordinated stop
+        self.declare_parameter("stop_duration", 0.05)  # s from full speed to standstill in a coordinated stop
         self.declare_parameter("fault", "")  # simulation only: stall|lag:<x|y|z>@<s after the trajectory start>
         self.positioner = self.get_parameter("positioner").value
         model = load_model(self.get_parameter("system_file").value)
@@ -83,10 +84,12 @@ class AxisDriverNode(Node):
         self.last_loop_time = None
         self.sequence = 0
         self.status = (DriverStatus.IDLE, "no trajectory")
-        self.joint_state_publisher = self.create_publisher(JointState, "joint_states", 10)
-        self.controller_state_publisher = self.create_publisher(JointTrajectoryControllerState, "controller_state", 10)
-        self.status_publisher = self.create_publisher(DriverStatus, "driver_status", 10)
-        self.stop_publisher = self.create_publisher(PathStopMsg, PATH_STOP_TOPIC, 10)
+        self.joint_state_publisher = self.create_publisher(JointState, "joint_states", STATE_QOS)
+        self.controller_state_publisher = self.create_publisher(
+            JointTrajectoryControllerState, "controller_state", STATE_QOS
+        )
+        self.status_publisher = self.create_publisher(DriverStatus, "driver_status", STATE_QOS)
+        self.stop_publisher = self.create_publisher(PathStopMsg, PATH_STOP_TOPIC, STATE_QOS)
         self.create_subscription(JointTrajectoryMsg, "joint_trajectory", self._on_trajectory, 10)
         self.create_subscription(WrenchStamped, "ball_joint_wrench", self._on_ball_joint_wrench, 10)
         self.create_subscription(PathStopMsg, PATH_STOP_TOPIC, self._on_path_stop, 10)

@@ -29,6 +29,8 @@ class MergeRecording:
     joint_position: dict[str, list] = field(default_factory=dict)
     joint_velocity: dict[str, list] = field(default_factory=dict)
     plan_events: list = field(default_factory=list)
+    path_stops: list = field(default_factory=list)  # (stamp s, origin, reason)
+    sequences: dict[str, list] = field(default_factory=dict)
 
 
 def mcap_file(bag: Path) -> Path:
@@ -59,4 +61,8 @@ def read_recording(bag: Path) -> MergeRecording:
                 recording.joint_velocity.setdefault(name, []).append(list(msg.velocity))
             elif topic == "/plan_merge/events":
                 recording.plan_events.append(msg)
+            elif topic == "/merging/path_stop":
+                recording.path_stops.append((_time(msg.header.stamp), msg.origin, msg.reason))
+            if topic == "/part/ball_joint_forces" or topic.endswith("/driver_status"):
+                recording.sequences.setdefault(topic, []).append(msg.sequence)
     return recording

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import time
 from datetime import datetime
@@ -20,6 +21,9 @@ from merging_interfaces.srv import PlanMerge
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import default_model_path, load_model
 
+from .bag_recover import recover
+from .injection import Injection, driver_faults, parse_injection
+from .injection import __doc__ as injection_doc
 from .merge_client import MergeClient
 from .processes import System
 from .report import write_report
@@ -54,11 +58,25 @@ def progress_line(elapsed: float, duration: float, pose: Pose, target: Pose, pea
     )
 
 
+def run_injections(system: System, injections: list[Injection], elapsed: float, done: set[str]) -> None:
+    """Carry out the process faults whose time has come (stall and lag act inside the drivers)."""
+    for injection in injections:
+        key = f"{injection.kind}:{injection.target}"
+        if injection.kind in ("kill", "silence") and elapsed >= injection.time and key not in done:
+            node = system.node(injection.target)
+            node.process.send_signal(signal.SIGKILL if injection.kind == "kill" else signal.SIGSTOP)
+            done.add(key)
+            print(f"\ninjected {key} at t = {elapsed:.2f} s")
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="merging-demo", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="merging-demo", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--config", default=str(default_model_path()), help="system YAML")
     parser.add_argument("--profile", default=MergeRequest.PROFILE_TIME_OPTIMAL, choices=["quintic", "time_optimal"])
     parser.add_argument("--bags", default="bags", type=Path, help="folder for the recorded bags")
+    parser.add_argument("--inject", action="append", default=[], metavar="FAULT", help=injection_doc)
     args = parser.parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
@@ -67,8 +85,14 @@ def main(argv: list[str] | None = None) -> int:
     target = Pose.identity()
     run = datetime.utcnow().strftime("merge_%Y%m%d_%H%M%S")
     log_dir = args.bags.resolve() / f"{run}_logs"
+    process_names = ["recorder", "part_sim", "planner"] + [f"driver_{p.name}" for p in model.positioners]
+    try:
+        injections = [parse_injection(text, model.joint_names, process_names) for text in args.inject]
+    except ValueError as error:
+        print(f"merging-demo: {error}", file=sys.stderr)
+        return 2
     log_dir.mkdir(parents=True)
-    system = System(model, args.config, initial, args.bags.resolve(), run, log_dir)
+    system = System(model, args.config, initial, args.bags.resolve(), run, log_dir, driver_faults(injections))
     print(
         f"merging demo: part at {MISALIGNMENT_MM} mm, XYZ {MISALIGNMENT_DEG} deg; ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}"
     )
@@ -76,6 +100,8 @@ def main(argv: list[str] | None = None) -> int:
     system.start()
     client = None
     outcome = 1
+    injected: set[str] = set()
+    killed = {i.target for i in injections if i.kind == "kill"}
     try:
         client = MergeClient()
         client.wait_ready([p.name for p in model.positioners])
@@ -87,33 +113,51 @@ def main(argv: list[str] | None = None) -> int:
         start = plan.start_time.sec + plan.start_time.nanosec * 1e-9
         duration = plan.duration.sec + plan.duration.nanosec * 1e-9
         print(f"{plan.message}; align {plan.alignment_duration:.2f} s, dock {plan.docking_duration:.2f} s")
-        while client.now() < start + duration + SETTLE_TIME:
-            if system.crashed():
-                raise RuntimeError(f"node process(es) ended early: {system.crashed()}")
+        end = start + duration + SETTLE_TIME
+        while client.now() < end:
+            run_injections(system, injections, client.now() - start, injected)
+            if system.crashed(killed):
+                raise RuntimeError(f"node process(es) ended early: {system.crashed(killed)}")
+            if client.path_stop is not None:
+                end = min(end, _seconds(client.path_stop.header.stamp) + SETTLE_TIME)
             print(
                 progress_line(client.now() - start, duration, client.part_pose, target, client.peak_internal_force),
                 end="",
             )
-            time.sleep(0.25)
-        print(progress_line(duration, duration, client.part_pose, target, client.peak_internal_force))
+            time.sleep(0.1)
+        print(progress_line(client.now() - start, duration, client.part_pose, target, client.peak_internal_force))
         position_error, angle_error = client.part_pose.distance_to(target)
         within = position_error <= POSITION_TOLERANCE and angle_error <= ORIENTATION_TOLERANCE
         print(
             f"final part pose error {position_error * 1e3:.4f} mm, {np.degrees(angle_error):.6f} deg "
             f"({'within' if within else 'OUTSIDE'} 0.1 mm / 0.001 deg)"
         )
-        outcome = 0 if within else 1
+        stop = client.path_stop
+        if stop is not None:
+            print(
+                f"coordinated stop at t = {_seconds(stop.header.stamp) - start:.3f} s by {stop.origin}: {stop.reason}"
+            )
+        expect_stop = any(i.stops_the_merge for i in injections)
+        outcome = 0 if (stop is not None if expect_stop else within and stop is None) else 1
     finally:
         if client is not None:
             client.close()
         codes = system.stop()
-        if any(code != 0 for code in codes.values()):
-            print(f"unclean exits: {codes} (logs in {log_dir})", file=sys.stderr)
+        unclean = {name: code for name, code in codes.items() if code != 0 and name not in killed}
+        if unclean:
+            print(f"unclean exits: {unclean} (logs in {log_dir})", file=sys.stderr)
             outcome = 1
+    if "recorder" in killed:
+        recover(system.bag_directory)
+        print("recorder was killed: bag recovered with merging-bag-recover")
     report = write_report(system.bag_directory)
     print(f"bag:    {system.bag_directory}")
     print(f"report: {report}")
     return outcome
+
+
+def _seconds(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
 
-from merging_interfaces.msg import BallJointForces, MergePlan
+from merging_interfaces.msg import BallJointForces, MergePlan, PathStop
 from merging_interfaces.srv import PlanMerge
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.ros_conversions import pose_from_msg
@@ -23,6 +23,8 @@ class MergeClient:
         self.node = rclpy.create_node(name, context=self.context)
         self.part_pose: Pose | None = None
         self.peak_internal_force = 0.0
+        self.path_stop: PathStop | None = None
+        self.node.create_subscription(PathStop, "/merging/path_stop", self._on_path_stop, 10)
         self.node.create_subscription(PoseStamped, "/part/pose", self._on_pose, 10)
         self.node.create_subscription(BallJointForces, "/part/ball_joint_forces", self._on_forces, 10)
         self.plan_client = self.node.create_client(PlanMerge, "/plan_merge")
@@ -33,6 +35,10 @@ class MergeClient:
 
     def _on_pose(self, msg: PoseStamped) -> None:
         self.part_pose = pose_from_msg(msg.pose, "/part/pose")
+
+    def _on_path_stop(self, msg: PathStop) -> None:
+        if self.path_stop is None:
+            self.path_stop = msg
 
     def _on_forces(self, msg: BallJointForces) -> None:
         self.peak_internal_force = max(self.peak_internal_force, msg.peak_internal_force)

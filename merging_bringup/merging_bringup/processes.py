@@ -29,6 +29,7 @@ class NodeProcess:
 
     def stop(self, timeout: float = 15.0) -> int:
         if self.process.poll() is None:
+            self.process.send_signal(signal.SIGCONT)  # in case it was silenced with SIGSTOP
             self.process.send_signal(signal.SIGINT)
             try:
                 self.process.wait(timeout)
@@ -54,6 +55,7 @@ class System:
     bag_root: Path
     run_name: str
     log_dir: Path
+    driver_faults: dict[str, str] = field(default_factory=dict)  # positioner -> simulated fault (see injection)
     nodes: list[NodeProcess] = field(default_factory=list)
 
     def __post_init__(self):
@@ -77,6 +79,8 @@ class System:
         for positioner, position in zip(self.model.positioners, axes, strict=True):
             arguments = ["-r", f"__ns:=/{positioner.name}", "-p", f"positioner:={positioner.name}"]
             arguments += ["-p", f"initial_position:={_list(np.round(position, 12))}", "-p", "realtime_priority:=30"]
+            if positioner.name in self.driver_faults:
+                arguments += ["-p", f"fault:={self.driver_faults[positioner.name]}"]
             self.nodes.append(
                 NodeProcess(
                     f"driver_{positioner.name}", ["axis_driver_node", "--ros-args", *system, *arguments], self.log_dir
@@ -95,5 +99,9 @@ class System:
     def stop(self) -> dict[str, int]:
         return {node.name: node.stop() for node in reversed(self.nodes)}
 
-    def crashed(self) -> list[str]:
-        return [node.name for node in self.nodes if node.process.poll() is not None]
+    def node(self, name: str) -> NodeProcess:
+        return next(node for node in self.nodes if node.name == name)
+
+    def crashed(self, expected: set[str] = frozenset()) -> list[str]:
+        """Processes that ended although not killed on purpose (expected)."""
+        return [node.name for node in self.nodes if node.process.poll() is not None and node.name not in expected]

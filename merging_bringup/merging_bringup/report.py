@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -45,6 +46,53 @@ def planned_axis_forces(event, times: np.ndarray) -> np.ndarray:
     return np.column_stack(columns)
 
 
+STANDSTILL_VELOCITY = 1e-4  # m/s: 1 % of the axis speed limit
+
+
+@dataclass(frozen=True)
+class StopMetrics:
+    """The first coordinated stop of a recording: when, who, why, and how the cell came to rest."""
+
+    time: float  # s since the epoch: the stop's common start (= detection)
+    origin: str
+    reason: str
+    standstill_after: float  # s from detection until every still-publishing axis is below STANDSTILL_VELOCITY
+    peak_internal_force: float  # N, from detection to the end of the recording
+    peak_force_ratio: float  # max |axis force| / limit from detection on
+
+
+def stop_metrics(recording: MergeRecording, model) -> StopMetrics | None:
+    if not recording.path_stops:
+        return None
+    stamp, origin, reason = recording.path_stops[0]
+    standstill = 0.0
+    for name, times in recording.joint_time.items():
+        times = np.array(times)
+        speeds = np.abs(np.array(recording.joint_velocity[name])).max(axis=1)
+        after = times >= stamp
+        if not after.any():
+            continue  # this positioner's driver was gone before the stop
+        still = after & (speeds < STANDSTILL_VELOCITY)
+        standstill = max(standstill, times[still][0] - stamp if still.any() else np.inf)
+    force_times = np.array(recording.force_time)
+    after = force_times >= stamp
+    internal = np.abs(np.array(recording.internal_force))[after]
+    forces = np.abs(np.array(recording.axis_force))[after] / model.axis_limit("f_max")
+    return StopMetrics(
+        stamp,
+        origin,
+        reason,
+        float(standstill),
+        float(internal.max()) if internal.size else 0.0,
+        float(forces.max()) if forces.size else 0.0,
+    )
+
+
+def lost_messages(recording: MergeRecording) -> dict[str, int]:
+    """Sequence-number gaps per topic that carries one."""
+    return {topic: int(values[-1] - values[0] + 1 - len(values)) for topic, values in recording.sequences.items()}
+
+
 def write_report(bag: Path, config: str | None = None) -> Path:
     bag = Path(bag)
     model = load_model(config or default_model_path())
@@ -55,15 +103,28 @@ def write_report(bag: Path, config: str | None = None) -> Path:
     lines += ["## Timeline", "", "| time s (from motion start) | event |", "|---|---|"]
     for e in recording.plan_events:
         lines.append(f"| {_seconds(e.header.stamp) - t0:.3f} | /plan_merge answered: {e.plan.message} |")
+    stop = stop_metrics(recording, model)
     if event:
         align, dock = event.plan.alignment_duration, event.plan.docking_duration
+        lines += ["| 0.000 | motion starts (common start of all 4 trajectories) |"]
+        planned = [(align, "standoff reached")] + ([(align + dock, "docked at the target")] if dock > 0 else [])
+        lines += [f"| {t:.3f} | {text} |" for t, text in planned if stop is None or t0 + t < stop.time]
+    if stop is not None:
         lines += [
-            "| 0.000 | motion starts (common start of all 4 trajectories) |",
-            f"| {align:.3f} | standoff reached |",
+            f"| {stop.time - t0:.3f} | COORDINATED STOP by {stop.origin}: {stop.reason} |",
+            f"| {stop.time + stop.standstill_after - t0:.3f} | all axes at standstill |",
         ]
-        if dock > 0:
-            lines.append(f"| {align + dock:.3f} | docked at the target |")
     lines.append("")
+    if stop is not None:
+        lines += [
+            "## Coordinated stop",
+            "",
+            f"- detection to standstill (every axis below {STANDSTILL_VELOCITY * 1e3:.1f} mm/s): "
+            f"{stop.standstill_after * 1e3:.0f} ms (target 100 ms)",
+            f"- peak internal force from detection on: {stop.peak_internal_force:.0f} N",
+            f"- peak axis force from detection on: {stop.peak_force_ratio * 100:.1f} % of its limit",
+            "",
+        ]
 
     figures = []
     if recording.part_time and event:
@@ -149,8 +210,11 @@ def write_report(bag: Path, config: str | None = None) -> Path:
                 f"{deviation / static_load * 100:.2f} % of the static load {static_load:.0f} N (target 2 %)"
             )
         lines.append(f"- peak internal force: {internal.max():.1f} N")
-    lines += ["", "## Recorded topics", "", "| topic | messages |", "|---|---|"]
-    lines += [f"| {topic} | {count} |" for topic, count in sorted(recording.message_counts.items())]
+    lost = lost_messages(recording)
+    lines += ["", "## Recorded topics", "", "| topic | messages | lost (sequence gaps) |", "|---|---|---|"]
+    lines += [
+        f"| {topic} | {count} | {lost.get(topic, '')} |" for topic, count in sorted(recording.message_counts.items())
+    ]
     lines.append("")
     for file_name, figure, caption in figures:
         figure.tight_layout()

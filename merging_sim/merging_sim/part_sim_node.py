@@ -11,11 +11,13 @@ from merging_planner_node.node_runner import PeriodicLoop, run_node
 from merging_planner_node.planning.kinematics import ball_joint_positions
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import default_model_path, load_model
+from merging_planner_node.qos import STATE_QOS
 from merging_planner_node.ros_conversions import pose_to_msg
 
 from .part_dynamics import CompliantPart
 
-MAX_TIP_AGE = 0.25  # s: older tip states are not extrapolated further
+STALE_TIP_AGE = 0.15  # s: an axis heard of no longer is taken as stopped there (its drive watchdog); above the
+# ~100 ms process stalls measured on this VM, so that a stall is not mistaken for a dead drive
 MAX_STEP_GAP = 0.25  # s: a longer stall of this process is not caught up
 
 
@@ -49,10 +51,10 @@ class PartSimNode(Node):
             self.create_subscription(
                 JointTrajectoryControllerState, f"/{name}/controller_state", self._tip_callback(index), 10
             )
-        self.pose_publisher = self.create_publisher(PoseStamped, "/part/pose", 10)
-        self.forces_publisher = self.create_publisher(BallJointForces, "/part/ball_joint_forces", 10)
+        self.pose_publisher = self.create_publisher(PoseStamped, "/part/pose", STATE_QOS)
+        self.forces_publisher = self.create_publisher(BallJointForces, "/part/ball_joint_forces", STATE_QOS)
         self.wrench_publishers = [
-            self.create_publisher(WrenchStamped, f"/{n}/ball_joint_wrench", 10) for n in self.names
+            self.create_publisher(WrenchStamped, f"/{n}/ball_joint_wrench", STATE_QOS) for n in self.names
         ]
         self.loop = PeriodicLoop(self, self.period, self._step, int(self.get_parameter("realtime_priority").value))
         self.loop.start()
@@ -81,8 +83,11 @@ class PartSimNode(Node):
         stamps, positions, velocities, accelerations = (
             np.array(column) for column in zip(*self.tip_states, strict=True)
         )
-        age = np.clip(np.nan_to_num(seconds - elapsed - stamps, nan=0.0), -MAX_TIP_AGE, MAX_TIP_AGE)[:, None]
+        age = np.nan_to_num(seconds - elapsed - stamps, nan=0.0)[:, None]
+        stale = age[:, 0] > STALE_TIP_AGE
+        age = np.minimum(age, STALE_TIP_AGE)
         tips = positions + velocities * age + accelerations * age**2 / 2
+        velocities[stale], accelerations[stale] = 0.0, 0.0
         self.part.step(tips, velocities + accelerations * age, elapsed)
         stamp = now.to_msg()
         pose = PoseStamped(pose=pose_to_msg(self.part.state.pose))
