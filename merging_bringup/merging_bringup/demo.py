@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from merging_interfaces.msg import MergeRequest
+from merging_interfaces.msg import MergePlan, MergeRequest
 from merging_interfaces.srv import PlanMerge
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import default_model_path, load_model
@@ -107,6 +107,10 @@ def main(argv: list[str] | None = None) -> int:
         client.wait_ready([p.name for p in model.positioners])
         print("system ready; requesting the merge from the measured part pose")
         plan = client.plan_merge(merge_request(args.profile, 0.005, 0.002))
+        deadline = time.monotonic() + 10.0
+        while plan.error_code == MergePlan.NO_MEASURED_POSE and time.monotonic() < deadline:
+            time.sleep(0.2)  # the planner has not heard the part yet
+            plan = client.plan_merge(merge_request(args.profile, 0.005, 0.002))
         if not plan.success:
             print(f"the planner refused (error {plan.error_code}): {plan.message}", file=sys.stderr)
             return 1

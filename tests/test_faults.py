@@ -1,0 +1,63 @@
+"""Faults injected into the running simulated cell (`merging-demo --inject`): each ends in the documented safe
+behaviour, proven from the recorded bag."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+
+from merging_bringup.bag_reader import read_recording
+from merging_bringup.report import lost_messages, stop_metrics
+from merging_planner_node.planning.system_model import default_model_path, load_model
+
+pytestmark = pytest.mark.system
+
+STOPS = {
+    "stall:positioner_2_z@3s": "positioner_2_z: following error",
+    "lag:positioner_3_x@2s": "positioner_3_x",
+    "kill:driver_positioner_2@3s": "departs from the planned",
+    "silence:part_sim@3s": "ball-joint force feed missing",
+}
+COMPLETES = ["kill:planner@3s", "kill:recorder@3s"]
+
+
+def run_demo(tmp_path, fault):
+    result = subprocess.run(
+        [sys.executable, "-m", "merging_bringup.demo", "--bags", str(tmp_path), "--inject", fault],
+        capture_output=True,
+        text=True,
+        timeout=240,
+    )
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    bag = next(p for p in tmp_path.iterdir() if (p / "metadata.yaml").exists())
+    return result, bag, read_recording(bag)
+
+
+@pytest.mark.parametrize("fault", sorted(STOPS))
+def test_fault_ends_in_a_coordinated_stop_within_limits(tmp_path, fault):
+    result, bag, recording = run_demo(tmp_path, fault)
+    model = load_model(default_model_path())
+    stop = stop_metrics(recording, model)
+    assert stop is not None, result.stdout[-2000:]
+    assert STOPS[fault] in stop.reason
+    assert stop.peak_force_ratio < 1.0  # every axis force stays within its limit during the stop
+    if not fault.startswith("lag"):  # a lagging axis settles at its own (degraded) pace
+        assert stop.standstill_after <= 0.1
+    assert all(count == 0 for count in lost_messages(recording).values())
+    assert "COORDINATED STOP" in (bag / "report.md").read_text()
+
+
+@pytest.mark.parametrize("fault", COMPLETES)
+def test_planner_or_recorder_loss_does_not_stop_the_merge(tmp_path, fault):
+    result, bag, recording = run_demo(tmp_path, fault)
+    assert "within 0.1 mm / 0.001 deg" in result.stdout
+    assert stop_metrics(recording, load_model(default_model_path())) is None
+    if "recorder" in fault:
+        assert (bag / f"{bag.name}_0.mcap.truncated").exists()
+        with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+            count = sum(1 for connection, _, raw in reader.messages() if reader.deserialize(raw, connection.msgtype))
+        assert count > 1000  # everything up to the last complete chunk, before the kill at 3 s
+        assert np.max(recording.part_time) - np.min(recording.part_time) > 2.0
