@@ -18,6 +18,8 @@ from .planning.planner import plan_merge
 from .planning.system_model import ConfigError, default_model_path, load_model
 from .ros_conversions import plan_to_msg, pose_from_msg, spec_from_request, time_msg
 
+# Requests wait in this queue while one is planned: deep enough for bursts from many operator clients.
+SERVICE_QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
@@ -38,7 +40,7 @@ class PlannerNode(Node):
         ]
         self.event_publisher = self.create_publisher(PlanMergeEvent, "/plan_merge/events", EVENT_QOS)
         self.create_subscription(PoseStamped, "/part/pose", self._on_part_pose, 10)
-        self.create_service(PlanMerge, "/plan_merge", self._on_plan_merge)
+        self.create_service(PlanMerge, "/plan_merge", self._on_plan_merge, qos_profile=SERVICE_QOS)
         self.get_logger().info(f"ready: /plan_merge for {len(self.model.positioners)} positioners")
 
     def _on_part_pose(self, msg: PoseStamped) -> None:
