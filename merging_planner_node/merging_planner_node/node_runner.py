@@ -41,6 +41,18 @@ def run_node(make_node: Callable[[], Node], args=None) -> None:
         rclpy.try_shutdown()
 
 
+def set_realtime_priority(node: Node, priority: int) -> None:
+    """SCHED_FIFO at priority (1-99) for every thread of the process (executor, DDS, loop); 0 leaves it alone.
+    Needs root or CAP_SYS_NICE, else a warning."""
+    if priority <= 0:
+        return
+    try:
+        for task in os.listdir("/proc/self/task"):
+            os.sched_setscheduler(int(task), os.SCHED_FIFO, os.sched_param(priority))
+    except OSError as error:
+        node.get_logger().warning(f"real-time priority {priority} not applied ({error})")
+
+
 class PeriodicLoop:
     """Calls step() every period s on its own thread, on absolute deadlines (a late call does not shift the next
     ones), optionally under SCHED_FIFO at priority (1-99; needs root or CAP_SYS_NICE, else a warning). rclpy's
@@ -61,13 +73,7 @@ class PeriodicLoop:
             self._thread.join(5.0)
 
     def _run(self) -> None:
-        if self.priority > 0:
-            # Every thread of the process: the loop, the executor and the DDS threads that deliver heartbeats.
-            try:
-                for task in os.listdir("/proc/self/task"):
-                    os.sched_setscheduler(int(task), os.SCHED_FIFO, os.sched_param(self.priority))
-            except OSError as error:
-                self.node.get_logger().warning(f"real-time priority {self.priority} not applied ({error})")
+        set_realtime_priority(self.node, self.priority)
         deadline = time.monotonic()
         while not self._stop.is_set() and self.node.context.ok():
             try:

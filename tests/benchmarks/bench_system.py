@@ -3,6 +3,7 @@ recorder loss. Prints figures; asserts nothing. Run: source env.sh && python tes
 
 from __future__ import annotations
 
+import contextlib
 import os
 import statistics
 import tempfile
@@ -28,6 +29,19 @@ def stamp(header) -> float:
     return header.stamp.sec + header.stamp.nanosec * 1e-9
 
 
+def peer_loop_jitter(period: float = LOOP_PERIOD, count: int = 500) -> np.ndarray:
+    """The same-run peer: a bare Python loop on absolute deadlines under SCHED_FIFO, no ROS (what the machine allows)."""
+    with contextlib.suppress(OSError):
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(30))
+    stamps, deadline = [], time.monotonic()
+    for _ in range(count):
+        stamps.append(time.monotonic())
+        deadline += period
+        time.sleep(max(0.0, deadline - time.monotonic()))
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return np.abs(np.diff(stamps) - period)
+
+
 def main() -> None:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
@@ -49,6 +63,12 @@ def main() -> None:
             plan = client.plan_merge(request)
             latencies.append(time.perf_counter() - started)
             assert plan.success, plan.message
+        burst_started = time.perf_counter()
+        futures = [client.plan_client.call_async(request) for _ in range(CALLS)]
+        client.wait_until(lambda: all(f.done() for f in futures), 120.0, "the burst answers")
+        burst = time.perf_counter() - burst_started
+        assert all(f.result().plan.success for f in futures)
+        peer = peer_loop_jitter()
         plan = client.plan_merge(merge_request("time_optimal", 0.005, 0.002))
         start = plan.start_time.sec + plan.start_time.nanosec * 1e-9
         duration = plan.duration.sec + plan.duration.nanosec * 1e-9
@@ -86,6 +106,10 @@ def main() -> None:
     print(f"{'PlanMerge round trip p99 (ms)':<46}{np.percentile(latencies, 99) * 1e3:>14.1f}{'':>12}")
     print(f"{'driver loop period jitter p99 (ms)':<46}{np.percentile(jitter, 99) * 1e3:>14.2f}{'<= 2':>12}")
     print(f"{'driver loop period jitter max (ms)':<46}{jitter.max() * 1e3:>14.2f}{'':>12}")
+    print(f"{'  peer: bare FIFO sleep loop jitter p99 (ms)':<46}{np.percentile(peer, 99) * 1e3:>14.2f}{'':>12}")
+    print(f"{'  peer: bare FIFO sleep loop jitter max (ms)':<46}{peer.max() * 1e3:>14.2f}{'':>12}")
+    print(f"{'  driver p99 / peer p99':<46}{np.percentile(jitter, 99) / np.percentile(peer, 99):>14.2f}{'':>12}")
+    print(f"{f'{CALLS} concurrent requests: all answered in (s)':<46}{burst:>14.2f}{'':>12}")
     print(f"{'start skew of the first moving setpoints (ms)':<46}{skew * 1e3:>14.2f}{'<= 2':>12}")
     print(
         f"{'  (first setpoint after the common start, ms)':<46}{(min(first_motion.values()) - start) * 1e3:>14.2f}{'':>12}"
@@ -93,11 +117,6 @@ def main() -> None:
     for topic, values in sorted(sequences.items()):
         expected = values[-1] - values[0] + 1
         print(f"{'lost on ' + topic:<46}{expected - len(values):>14d}{'0':>12}")
-    for index in range(1, 5):
-        status = counts[f"/positioner_{index}/driver_status"]
-        for sibling in ("joint_states", "controller_state"):
-            topic = f"/positioner_{index}/{sibling}"
-            print(f"{'recorded ' + topic + ' vs driver_status':<46}{counts[topic] - status:>14d}{'0':>12}")
     print(f"bag: {system.bag_directory}")
 
 
