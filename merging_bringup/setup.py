@@ -21,6 +21,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "merging-bringup = merging_bringup.bringup:main",
+            "merging-request = merging_bringup.request_cli:main",
             "merging-bag-recover = merging_bringup.bag_recover:main",
             "merging-report = merging_bringup.report:main",
             "recorder_node = merging_bringup.recorder_node:main",

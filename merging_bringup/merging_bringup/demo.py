@@ -24,7 +24,7 @@ from merging_planner_node.planning.system_model import default_model_path, load_
 from .bag_recover import recover
 from .injection import Injection, driver_faults, parse_injection
 from .injection import __doc__ as injection_doc
-from .merge_client import MergeClient
+from .merge_client import MergeClient, progress_line
 from .processes import System
 from .report import write_report
 
@@ -45,17 +45,6 @@ def merge_request(profile: str, standoff: float, creep_speed: float) -> PlanMerg
     merge.docking.creep_speed = creep_speed
     merge.execute = True
     return request
-
-
-def progress_line(elapsed: float, duration: float, pose: Pose, target: Pose, peak_internal: float) -> str:
-    fraction = min(max(elapsed / duration, 0.0), 1.0)
-    bar = "#" * int(30 * fraction) + "." * (30 - int(30 * fraction))
-    position_error, angle_error = pose.distance_to(target)
-    return (
-        f"\r[{bar}] {fraction * 100:5.1f} %  t {max(elapsed, 0.0):6.2f}/{duration:.2f} s  "
-        f"pose error {position_error * 1e3:8.4f} mm {np.degrees(angle_error):8.5f} deg  "
-        f"peak internal force {peak_internal:7.1f} N"
-    )
 
 
 def run_injections(system: System, injections: list[Injection], elapsed: float, done: set[str]) -> None:

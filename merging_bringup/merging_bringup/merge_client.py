@@ -6,6 +6,7 @@ from __future__ import annotations
 import threading
 import time
 
+import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
@@ -94,3 +95,14 @@ class MergeClient:
         self.thread.join(10.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
+
+
+def progress_line(elapsed: float, duration: float, pose: Pose, target: Pose, peak_internal: float) -> str:
+    fraction = min(max(elapsed / duration, 0.0), 1.0)
+    bar = "#" * int(30 * fraction) + "." * (30 - int(30 * fraction))
+    position_error, angle_error = pose.distance_to(target)
+    return (
+        f"\r[{bar}] {fraction * 100:5.1f} %  t {max(elapsed, 0.0):6.2f}/{duration:.2f} s  "
+        f"pose error {position_error * 1e3:8.4f} mm {np.degrees(angle_error):8.5f} deg  "
+        f"peak internal force {peak_internal:7.1f} N"
+    )

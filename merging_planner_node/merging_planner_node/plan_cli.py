@@ -15,7 +15,7 @@ from .planning.pose import parse_mm_zxz_deg, parse_si_quaternion
 from .planning.system_model import ConfigError, default_model_path, load_model
 
 
-def _axis(text: str) -> np.ndarray:
+def docking_axis(text: str) -> np.ndarray:
     named = {"x": [1, 0, 0], "-x": [-1, 0, 0], "y": [0, 1, 0], "-y": [0, -1, 0], "z": [0, 0, 1], "-z": [0, 0, -1]}
     if text.lower() in named:
         return np.array(named[text.lower()], dtype=float)
@@ -45,7 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--standoff", type=float, default=0.0, help="docking standoff distance in mm (0 = single phase)"
     )
     parser.add_argument(
-        "--docking-axis", type=_axis, default=np.array([1.0, 0.0, 0.0]), help="x|y|z|-x|-y|-z or DX,DY,DZ"
+        "--docking-axis", type=docking_axis, default=np.array([1.0, 0.0, 0.0]), help="x|y|z|-x|-y|-z or DX,DY,DZ"
     )
     parser.add_argument("--creep-speed", type=float, default=1.0, help="docking speed of the part in mm/s")
     parser.add_argument("--format", choices=("csv", "json"), default="csv")

@@ -1,0 +1,57 @@
+"""merging-bringup: start every node of the simulated cell as its own process, wait until all are ready, run until
+Ctrl-C, then stop them cleanly (exit code 0 for each). Use merging-request from another shell to merge."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import threading
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+
+from merging_planner_node.planning.pose import parse_mm_zxz_deg
+from merging_planner_node.planning.system_model import default_model_path, load_model
+
+from .merge_client import MergeClient
+from .processes import System
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="merging-bringup", description=__doc__)
+    parser.add_argument("--config", default=str(default_model_path()), help="system YAML")
+    parser.add_argument("--part-pose", default="20,-15,10,0,0,0", help="initial part pose X,Y,Z mm,PSI,THETA,PHI deg")
+    parser.add_argument("--bags", default="bags", type=Path, help="folder for the recorded bag")
+    args = parser.parse_args(argv)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    model = load_model(args.config)
+    initial = parse_mm_zxz_deg(args.part_pose, "--part-pose")
+    run = datetime.utcnow().strftime("merge_%Y%m%d_%H%M%S")
+    log_dir = args.bags.resolve() / f"{run}_logs"
+    log_dir.mkdir(parents=True)
+    system = System(model, args.config, initial, args.bags.resolve(), run, log_dir)
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    system.start()
+    client = MergeClient("merging_bringup")
+    try:
+        client.wait_ready([p.name for p in model.positioners])
+        print(f"cell ready ({len(system.nodes)} processes, part at {np.round(initial.position * 1e3, 3)} mm); "
+              f"recording into {system.bag_directory}; Ctrl-C stops")  # fmt: skip
+        while not stop.wait(0.5):
+            if system.crashed():
+                print(f"node process(es) ended: {system.crashed()}", file=sys.stderr)
+                break
+    finally:
+        client.close()
+        codes = system.stop()
+    print(f"stopped: exit codes {codes}; bag {system.bag_directory}")
+    return 0 if all(code == 0 for code in codes.values()) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,107 @@
+"""merging-request: ask the running cell's planner for a merge, print the plan, optionally execute it.
+
+Poses: position in mm and the paper's ZXZ Euler angles PSI,THETA,PHI in degrees (R = Rz(psi) Rx(theta) Rz(phi)),
+or with --si position in m and a unit quaternion QX,QY,QZ,QW. Without --initial the measured part pose is used.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from merging_interfaces.msg import MergeRequest
+from merging_interfaces.srv import PlanMerge
+from merging_planner_node.plan_cli import docking_axis
+from merging_planner_node.planning.errors import PlanningError
+from merging_planner_node.planning.pose import Pose, parse_mm_zxz_deg, parse_si_quaternion
+from merging_planner_node.ros_conversions import pose_from_msg, pose_to_msg
+
+from .merge_client import MergeClient, progress_line
+
+
+def build_request(args) -> PlanMerge.Request:
+    parse = parse_si_quaternion if args.si else parse_mm_zxz_deg
+    request = PlanMerge.Request()
+    merge = request.request
+    merge.use_measured_pose = args.initial is None
+    if args.initial is not None:
+        merge.initial_pose = pose_to_msg(parse(args.initial, "--initial"))
+    merge.target_pose = pose_to_msg(parse(args.target, "--target"))
+    merge.profile = args.profile
+    merge.duration = args.duration
+    merge.docking.standoff_distance = args.standoff * 1e-3
+    merge.docking.axis.x, merge.docking.axis.y, merge.docking.axis.z = (float(v) for v in args.docking_axis)
+    merge.docking.creep_speed = args.creep_speed * 1e-3
+    merge.execute = args.execute
+    return request
+
+
+def plan_table(plan) -> str:
+    lines = [
+        f"{plan.message}: total {plan.duration.sec + plan.duration.nanosec * 1e-9:.3f} s "
+        f"(align {plan.alignment_duration:.3f} s, dock {plan.docking_duration:.3f} s)",
+        f"{'axis':<16}{'travel mm':>20}{'v mm/s':>9}{'limit':>7}{'a mm/s2':>9}{'F N':>10}{'limit N':>9}",
+    ]
+    for peak in plan.axis_peaks:
+        lines.append(
+            f"{peak.joint_name:<16}{peak.min_position * 1e3:>9.3f} ..{peak.max_position * 1e3:>8.3f}"
+            f"{peak.peak_velocity * 1e3:>9.3f}{peak.velocity_limit * 1e3:>7.1f}{peak.peak_acceleration * 1e3:>9.3f}"
+            f"{peak.peak_force:>10.1f}{peak.force_limit:>9.0f}"
+        )
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="merging-request", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--initial", help="X,Y,Z mm,PSI,THETA,PHI deg (default: the measured part pose)")
+    parser.add_argument("--target", default="0,0,0,0,0,0", help="X,Y,Z mm,PSI,THETA,PHI deg (default: nominal)")
+    parser.add_argument("--si", action="store_true", help="poses are X,Y,Z m,QX,QY,QZ,QW")
+    parser.add_argument("--profile", default=MergeRequest.PROFILE_TIME_OPTIMAL, choices=["quintic", "time_optimal"])
+    parser.add_argument("--duration", type=float, default=0.0, help="alignment duration in s (0 = shortest)")
+    parser.add_argument("--standoff", type=float, default=0.0, help="docking standoff in mm (0 = single phase)")
+    parser.add_argument("--docking-axis", type=docking_axis, default=np.array([1.0, 0.0, 0.0]))
+    parser.add_argument("--creep-speed", type=float, default=1.0, help="docking speed in mm/s")
+    parser.add_argument("--execute", action="store_true", help="run the plan on the cell and show its progress")
+    parser.add_argument("--timeout", type=float, default=30.0, help="s to wait for the planner")
+    args = parser.parse_args(argv)
+    try:
+        request = build_request(args)
+    except PlanningError as error:
+        print(f"merging-request: {error.message}", file=sys.stderr)
+        return 2
+    client = MergeClient("merging_request")
+    try:
+        client.wait_until(lambda: client.plan_client.service_is_ready(), args.timeout, "/plan_merge")
+        plan = client.plan_merge(request, args.timeout)
+        if not plan.success:
+            print(f"refused (error {plan.error_code}): {plan.message}", file=sys.stderr)
+            return 1
+        print(plan_table(plan))
+        if not args.execute:
+            return 0
+        target = pose_from_msg(request.request.target_pose, "--target")
+        start = plan.start_time.sec + plan.start_time.nanosec * 1e-9
+        duration = plan.duration.sec + plan.duration.nanosec * 1e-9
+        while client.now() < start + duration + 1.0 and client.path_stop is None:
+            pose = client.part_pose or Pose.identity()
+            print(progress_line(client.now() - start, duration, pose, target, client.peak_internal_force), end="")
+            time.sleep(0.1)
+        print()
+        if client.path_stop is not None:
+            print(f"coordinated stop by {client.path_stop.origin}: {client.path_stop.reason}", file=sys.stderr)
+            return 1
+        return 0
+    except TimeoutError as error:
+        print(f"merging-request: {error}", file=sys.stderr)
+        return 1
+    finally:
+        client.close()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
