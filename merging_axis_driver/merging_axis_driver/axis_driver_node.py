@@ -14,7 +14,7 @@ from merging_interfaces.msg import DriverStatus, JointTrajectoryControllerState
 from merging_interfaces.msg import PathStop as PathStopMsg
 from merging_planner_node.node_runner import PeriodicLoop, run_node
 from merging_planner_node.planning.system_model import default_model_path, load_model
-from merging_planner_node.qos import STATE_QOS
+from merging_planner_node.qos import PATH_STOP_TOPIC, STATE_QOS
 
 from .backend import SimServoBackend
 from .faults import LAG_FACTOR, parse_fault
@@ -22,7 +22,6 @@ from .joint_trajectory import AxisState, RejectedTrajectoryError, accept_traject
 from .path_stop import PathStop
 from .supervision import SupervisionLimits, detect_fault
 
-PATH_STOP_TOPIC = "/merging/path_stop"
 MAX_LOOP_GAP = 0.25  # s: a longer stall of this process is not caught up by the simulated servo
 
 

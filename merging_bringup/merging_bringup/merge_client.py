@@ -9,8 +9,10 @@ import time
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
+from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 
+from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import BallJointForces, MergePlan, PathStop
 from merging_interfaces.srv import PlanMerge
 from merging_planner_node.planning.pose import Pose
@@ -29,6 +31,7 @@ class MergeClient:
         self.node.create_subscription(PoseStamped, "/part/pose", self._on_pose, 10)
         self.node.create_subscription(BallJointForces, "/part/ball_joint_forces", self._on_forces, 10)
         self.plan_client = self.node.create_client(PlanMerge, "/plan_merge")
+        self.execute_client = ActionClient(self.node, ExecuteMerge, "/execute_merge")
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.executor.spin)

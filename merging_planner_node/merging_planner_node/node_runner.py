@@ -9,13 +9,15 @@ import time
 from collections.abc import Callable
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 UNTAKEABLE_MESSAGE = "Unable to convert call argument"  # rclpy could not convert a received message (ros2/rclpy#848)
 
 
-def run_node(make_node: Callable[[], Node], args=None) -> None:
+def run_node(
+    make_node: Callable[[], Node], args=None, make_executor: Callable[[], Executor] = SingleThreadedExecutor
+) -> None:
     """Spin the node until Ctrl-C or SIGTERM, then destroy it and shut rclpy down (exit code 0).
 
     A message that rclpy fails to convert is dropped and logged instead of ending the process.
@@ -24,7 +26,7 @@ def run_node(make_node: Callable[[], Node], args=None) -> None:
     node = None
     try:
         node = make_node()
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         executor.add_node(node)
         while rclpy.ok():
             try:

@@ -4,22 +4,34 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+from geometry_msgs.msg import Pose as PoseMsg
 from geometry_msgs.msg import PoseStamped
+from rclpy.action import ActionServer, CancelResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory
 
-from merging_interfaces.msg import MergePlan, PlanMergeEvent
+from merging_interfaces.action import ExecuteMerge
+from merging_interfaces.msg import BallJointForces, MergePlan, MergeStatus, PathStop, PlanMergeEvent
 from merging_interfaces.srv import PlanMerge
 
 from .node_runner import run_node
 from .planning.errors import ErrorCode, PlanningError
-from .planning.planner import plan_merge
+from .planning.planner import VerifiedPlan, plan_merge
+from .planning.pose import Pose
 from .planning.system_model import ConfigError, default_model_path, load_model
+from .qos import PATH_STOP_TOPIC
 from .ros_conversions import plan_to_msg, pose_from_msg, spec_from_request, time_msg
 
 # Requests wait in this queue while one is planned: deep enough for bursts from many operator clients.
 SERVICE_QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+FEEDBACK_PERIOD = 0.1  # s
+GOAL_SETTLE = 0.5  # s after the planned end (or a stop) before the result
+GOAL_POSITION, GOAL_ORIENTATION = 1e-4, np.radians(0.001)  # m, rad: the merge's goal tolerance
+CANCEL_STOP_DURATION = 0.05  # s
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
@@ -34,21 +46,44 @@ class PlannerNode(Node):
         self.model = load_model(self.get_parameter("system_file").value)
         self.start_delay = float(self.get_parameter("start_delay").value)
         self.point_period = float(self.get_parameter("point_period").value)
-        self._measured_pose = None
+        self._measured_pose, self._measured_time = None, 0.0
         self.trajectory_publishers = [
             self.create_publisher(JointTrajectory, f"/{p.name}/joint_trajectory", 10) for p in self.model.positioners
         ]
         self.event_publisher = self.create_publisher(PlanMergeEvent, "/plan_merge/events", EVENT_QOS)
-        self.create_subscription(PoseStamped, "/part/pose", self._on_part_pose, 10)
+        self.create_subscription(
+            PoseStamped, "/part/pose", self._on_part_pose, 10, callback_group=ReentrantCallbackGroup()
+        )
         self.create_service(PlanMerge, "/plan_merge", self._on_plan_merge, qos_profile=SERVICE_QOS)
+        # Execution runs for the length of a merge: its own group, so that /plan_merge and the monitors keep working.
+        monitors = ReentrantCallbackGroup()
+        self._path_stop, self._peak_internal_force = None, 0.0
+        self.stop_publisher = self.create_publisher(PathStop, PATH_STOP_TOPIC, 10)
+        self.create_subscription(PathStop, PATH_STOP_TOPIC, self._on_path_stop, 10, callback_group=monitors)
+        self.create_subscription(
+            BallJointForces, "/part/ball_joint_forces", self._on_forces, 10, callback_group=monitors
+        )
+        ActionServer(
+            self,
+            ExecuteMerge,
+            "/execute_merge",
+            self._execute,
+            cancel_callback=lambda _: CancelResponse.ACCEPT,
+            callback_group=ReentrantCallbackGroup(),
+        )
         self.get_logger().info(f"ready: /plan_merge for {len(self.model.positioners)} positioners")
 
     def _on_part_pose(self, msg: PoseStamped) -> None:
-        self._measured_pose = msg.pose
+        self._measured_pose, self._measured_time = msg.pose, _seconds(msg.header.stamp)
 
     def _on_plan_merge(self, request: PlanMerge.Request, response: PlanMerge.Response) -> PlanMerge.Response:
+        response.plan, _ = self._plan(request.request)
+        return response
+
+    def _plan(self, merge) -> tuple[MergePlan, VerifiedPlan | None]:
+        """Plan (and with merge.execute publish) one request; every call is also published as a PlanMergeEvent."""
         started = time.perf_counter()
-        merge = request.request
+        verified = None
         try:
             if merge.use_measured_pose:
                 if self._measured_pose is None:
@@ -70,26 +105,114 @@ class PlannerNode(Node):
                     )
             verified = plan_merge(self.model, spec_from_request(merge, initial))
             start_ns = self.get_clock().now().nanoseconds + round(self.start_delay * 1e9) if merge.execute else 0
-            response.plan = plan_to_msg(verified, self.point_period, time_msg(start_ns))
+            plan = plan_to_msg(verified, self.point_period, time_msg(start_ns))
             if merge.execute:
-                for publisher, trajectory in zip(self.trajectory_publishers, response.plan.trajectories, strict=True):
+                for publisher, trajectory in zip(self.trajectory_publishers, plan.trajectories, strict=True):
                     publisher.publish(trajectory)
         except PlanningError as error:
-            response.plan = MergePlan(success=False, error_code=int(error.code), message=error.message)
+            plan = MergePlan(success=False, error_code=int(error.code), message=error.message)
         except ConfigError as error:
-            response.plan = MergePlan(success=False, error_code=MergePlan.INTERNAL_ERROR, message=str(error))
-        event = PlanMergeEvent(request=merge, plan=response.plan, planning_time=time.perf_counter() - started)
+            plan = MergePlan(success=False, error_code=MergePlan.INTERNAL_ERROR, message=str(error))
+        event = PlanMergeEvent(request=merge, plan=plan, planning_time=time.perf_counter() - started)
         event.header.stamp = self.get_clock().now().to_msg()
         self.event_publisher.publish(event)
-        if response.plan.success:
-            self.get_logger().info(f"/plan_merge: {response.plan.message}")
+        if plan.success:
+            self.get_logger().info(f"/plan_merge: {plan.message}")
         else:
-            self.get_logger().warning(f"/plan_merge refused: {response.plan.message}")
-        return response
+            self.get_logger().warning(f"/plan_merge refused: {plan.message}")
+        return plan, verified
+
+    def _on_forces(self, msg: BallJointForces) -> None:
+        self._peak_internal_force = max(self._peak_internal_force, msg.peak_internal_force)
+
+    def _on_path_stop(self, msg: PathStop) -> None:
+        self._path_stop = msg
+
+    def _execute(self, goal_handle) -> ExecuteMerge.Result:
+        """Plan, execute, report progress at 10 Hz; cancel or a driver's stop ends in a coordinated stop."""
+        merge = goal_handle.request.request
+        merge.execute = True
+        self._path_stop, self._peak_internal_force = None, 0.0
+        plan, verified = self._plan(merge)
+        result = ExecuteMerge.Result(plan=plan)
+        if verified is None:
+            result.error_code, result.error_string = ExecuteMerge.Result.INVALID_GOAL, plan.message
+            goal_handle.abort()
+            return result
+        start = plan.start_time.sec + plan.start_time.nanosec * 1e-9
+        end = start + verified.plan.duration + GOAL_SETTLE
+        cancelled = False
+        while self._now() < end:
+            if goal_handle.is_cancel_requested and not cancelled:
+                self._request_stop("cancelled by the operator")
+                cancelled = True
+            if self._path_stop is not None:
+                end = min(end, _seconds(self._path_stop.header.stamp) + self._path_stop.stop_duration + GOAL_SETTLE)
+            goal_handle.publish_feedback(self._feedback(verified, start, plan))
+            time.sleep(FEEDBACK_PERIOD)
+        feedback = self._feedback(verified, start, plan)
+        result.final_pose = self._measured_pose or PoseMsg()
+        result.position_error, result.orientation_error = self._target_error(verified)
+        result.peak_internal_force = self._peak_internal_force
+        if self._path_stop is not None:
+            result.error_code = ExecuteMerge.Result.STOPPED
+            result.error_string = f"coordinated stop by {self._path_stop.origin}: {self._path_stop.reason}"
+            if cancelled:
+                goal_handle.canceled()
+            else:
+                goal_handle.abort()
+            return result
+        within = result.position_error <= GOAL_POSITION and result.orientation_error <= GOAL_ORIENTATION
+        result.error_code = ExecuteMerge.Result.SUCCESSFUL if within else ExecuteMerge.Result.GOAL_TOLERANCE_VIOLATED
+        result.error_string = feedback.status.message
+        goal_handle.succeed()
+        return result
+
+    def _request_stop(self, reason: str) -> None:
+        msg = PathStop(origin=self.get_fully_qualified_name(), reason=reason, stop_duration=CANCEL_STOP_DURATION)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.stop_publisher.publish(msg)
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _target_error(self, verified: VerifiedPlan) -> tuple[float, float]:
+        if self._measured_pose is None:
+            return float("inf"), float("inf")
+        return pose_from_msg(self._measured_pose, "/part/pose").distance_to(verified.plan.target_pose)
+
+    def _feedback(self, verified: VerifiedPlan, start: float, plan: MergePlan) -> ExecuteMerge.Feedback:
+        elapsed = min(max(self._now() - start, 0.0), verified.plan.duration)
+        feedback = ExecuteMerge.Feedback()
+        feedback.header.stamp = self.get_clock().now().to_msg()
+        status = feedback.status
+        status.header.stamp = feedback.header.stamp
+        status.progress = elapsed / verified.plan.duration
+        if self._path_stop is not None:
+            status.phase, status.message = MergeStatus.STOPPED, f"stopped: {self._path_stop.reason}"
+        elif elapsed < plan.alignment_duration:
+            status.phase, status.message = MergeStatus.ALIGNING, "aligning to the standoff pose"
+        elif elapsed < verified.plan.duration:
+            status.phase, status.message = MergeStatus.DOCKING, "docking"
+        else:
+            status.phase, status.message = MergeStatus.SUCCEEDED, "at the target"
+        measured, measured_time = self._measured_pose, self._measured_time
+        if measured is not None:
+            # against the planned pose at the instant the pose was measured
+            at = min(max(measured_time - start, 0.0), verified.plan.duration)
+            samples = verified.plan.sample(np.array([at]))
+            planned = Pose(samples.com_position[0], samples.rotation[0])
+            status.position_error, status.orientation_error = pose_from_msg(measured, "/part/pose").distance_to(planned)
+        status.peak_internal_force = self._peak_internal_force
+        return feedback
+
+
+def _seconds(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
 
 
 def main(args=None):
-    run_node(PlannerNode, args)
+    run_node(PlannerNode, args, lambda: MultiThreadedExecutor(num_threads=3))
 
 
 if __name__ == "__main__":

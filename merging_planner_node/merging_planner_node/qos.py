@@ -1,4 +1,4 @@
-"""QoS shared by the system's nodes."""
+"""QoS and topic names shared by the system's nodes."""
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -10,3 +10,6 @@ STATE_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
+
+# Coordinated path-consistent stops (merging_interfaces/PathStop): any driver or the planner publishes, all obey.
+PATH_STOP_TOPIC = "/merging/path_stop"

@@ -1,0 +1,81 @@
+"""The coordinated-execution action on the running simulated cell: feedback while merging, success at the target,
+and cancel ending in a path-consistent stop."""
+
+import time
+
+import numpy as np
+import pytest
+from action_msgs.msg import GoalStatus
+
+from merging_bringup.demo import MISALIGNMENT_DEG, MISALIGNMENT_MM, merge_request
+from merging_bringup.merge_client import MergeClient
+from merging_bringup.processes import System
+from merging_interfaces.action import ExecuteMerge
+from merging_interfaces.msg import MergeStatus
+from merging_planner_node.planning.pose import Pose
+from merging_planner_node.planning.system_model import default_model_path, load_model
+
+pytestmark = pytest.mark.system
+
+
+@pytest.fixture(scope="module")
+def cell(tmp_path_factory):
+    model = load_model(default_model_path())
+    initial = Pose.from_xyz_angles(np.array(MISALIGNMENT_MM) * 1e-3, np.radians(MISALIGNMENT_DEG))
+    root = tmp_path_factory.mktemp("cell")
+    system = System(model, str(default_model_path()), initial, root, "action_run", root)
+    system.start()
+    client = MergeClient("action_test")
+    try:
+        client.wait_ready([p.name for p in model.positioners])
+        client.wait_until(lambda: client.execute_client.server_is_ready(), 30.0, "/execute_merge")
+        yield client
+    finally:
+        client.close()
+        codes = system.stop()
+    assert all(code == 0 for code in codes.values()), codes
+
+
+def send(client, goal, feedback):
+    future = client.execute_client.send_goal_async(goal, feedback_callback=lambda f: feedback.append(f.feedback))
+    client.wait_until(future.done, 30.0, "goal acceptance")
+    handle = future.result()
+    assert handle.accepted
+    return handle
+
+
+def test_execute_reports_progress_and_succeeds(cell):
+    goal = ExecuteMerge.Goal(request=merge_request("time_optimal", 0.005, 0.002).request)
+    feedback = []
+    handle = send(cell, goal, feedback)
+    result_future = handle.get_result_async()
+    cell.wait_until(result_future.done, 60.0, "the merge result")
+    result = result_future.result()
+    assert result.status == GoalStatus.STATUS_SUCCEEDED
+    assert result.result.error_code == ExecuteMerge.Result.SUCCESSFUL, result.result.error_string
+    assert result.result.position_error < 1e-4
+    phases = [f.status.phase for f in feedback]
+    assert MergeStatus.ALIGNING in phases and MergeStatus.DOCKING in phases
+    progress = [f.status.progress for f in feedback]
+    assert progress == sorted(progress) and progress[-1] == pytest.approx(1.0)
+    assert max(f.status.position_error for f in feedback) < 1e-4  # the part follows the planned pose
+
+
+def test_cancel_brings_the_cell_to_a_path_consistent_stop(cell):
+    merge = merge_request("time_optimal", 0.0, 0.0).request
+    merge.target_pose.position.x = 0.02  # 20 mm away from where the first test left the part
+    feedback = []
+    handle = send(cell, ExecuteMerge.Goal(request=merge), feedback)
+    cell.wait_until(lambda: any(f.status.progress > 0.2 for f in feedback), 30.0, "20 % progress")
+    cancel = handle.cancel_goal_async()
+    cell.wait_until(cancel.done, 10.0, "cancel acceptance")
+    result_future = handle.get_result_async()
+    cell.wait_until(result_future.done, 30.0, "the cancelled result")
+    result = result_future.result()
+    assert result.status == GoalStatus.STATUS_CANCELED
+    assert result.result.error_code == ExecuteMerge.Result.STOPPED and "cancelled" in result.result.error_string
+    assert cell.path_stop is not None and "cancelled" in cell.path_stop.reason
+    position = cell.part_pose.position.copy()
+    time.sleep(0.5)
+    assert np.linalg.norm(cell.part_pose.position - position) < 1e-6  # standing still
+    assert 0.002 < position[0] < 0.018  # stopped on the way, not at either end
