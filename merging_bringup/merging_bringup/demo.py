@@ -32,6 +32,7 @@ MISALIGNMENT_MM = (20.0, -15.0, 10.0)
 MISALIGNMENT_DEG = (0.3, -0.2, 0.25)
 POSITION_TOLERANCE = 1e-4  # m
 ORIENTATION_TOLERANCE = np.radians(0.001)  # rad
+STARTUP_REFUSALS = (MergePlan.NO_MEASURED_POSE, MergePlan.DRIVERS_UNAVAILABLE)
 SETTLE_TIME = 2.0  # s after the planned end
 
 
@@ -97,8 +98,8 @@ def main(argv: list[str] | None = None) -> int:
         print("system ready; requesting the merge from the measured part pose")
         plan = client.plan_merge(merge_request(args.profile, 0.005, 0.002))
         deadline = time.monotonic() + 10.0
-        while plan.error_code == MergePlan.NO_MEASURED_POSE and time.monotonic() < deadline:
-            time.sleep(0.2)  # the planner has not heard the part yet
+        while plan.error_code in STARTUP_REFUSALS and time.monotonic() < deadline:
+            time.sleep(0.2)  # the planner has not heard the part, or not matched every driver, yet
             plan = client.plan_merge(merge_request(args.profile, 0.005, 0.002))
         if not plan.success:
             print(f"the planner refused (error {plan.error_code}): {plan.message}", file=sys.stderr)

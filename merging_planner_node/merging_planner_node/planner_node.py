@@ -94,11 +94,8 @@ class PlannerNode(Node):
             else:
                 initial = pose_from_msg(merge.initial_pose, "initial_pose")
             if merge.execute:
-                missing = [
-                    p.name
-                    for p, publisher in zip(self.model.positioners, self.trajectory_publishers, strict=True)
-                    if publisher.get_subscription_count() == 0
-                ]
+                missing = [p.name for p, publisher in zip(self.model.positioners, self.trajectory_publishers, strict=True)
+                           if not self._driver_connected(publisher)]  # fmt: skip
                 if missing:
                     raise PlanningError(
                         ErrorCode.DRIVERS_UNAVAILABLE, f"no axis driver subscribes to the trajectory of {missing}"
@@ -121,6 +118,14 @@ class PlannerNode(Node):
         else:
             self.get_logger().warning(f"/plan_merge refused: {plan.message}")
         return plan, verified
+
+    def _driver_connected(self, publisher) -> bool:
+        """An axis driver subscribes to this trajectory topic, and every subscriber the graph knows of is matched
+        to this publisher already (a trajectory published before matching would be lost to that driver)."""
+        subscribers = self.get_subscriptions_info_by_topic(publisher.topic_name)
+        return any(s.node_name == "axis_driver" for s in subscribers) and publisher.get_subscription_count() >= len(
+            subscribers
+        )
 
     def _on_forces(self, msg: BallJointForces) -> None:
         self._peak_internal_force = max(self._peak_internal_force, msg.peak_internal_force)
