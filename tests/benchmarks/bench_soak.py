@@ -1,0 +1,74 @@
+"""Soak: repeated merges on the running simulated cell, back and forth between two poses through /execute_merge.
+Prints per-merge planning round trip and every process's memory, first vs last; asserts nothing.
+Run: source env.sh && python tests/benchmarks/bench_soak.py [merges]"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import time
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+import psutil
+
+from merging_bringup.demo import merge_request
+from merging_bringup.merge_client import MergeClient
+from merging_bringup.processes import System
+from merging_interfaces.action import ExecuteMerge
+from merging_planner_node.planning.pose import Pose
+from merging_planner_node.planning.system_model import default_model_path, load_model
+
+
+def memory(system: System) -> dict[str, float]:
+    return {node.name: psutil.Process(node.process.pid).memory_info().rss / 2**20 for node in system.nodes}
+
+
+def main() -> None:
+    merges = int(sys.argv[1]) if len(sys.argv) > 1 else 10
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
+    model = load_model(default_model_path())
+    root = Path(tempfile.mkdtemp(prefix="merging_soak_"))
+    system = System(
+        model, str(default_model_path()), Pose.identity(), root, datetime.utcnow().strftime("soak_%H%M%S"), root
+    )
+    system.start()
+    client = MergeClient("merging_soak")
+    rows, first = [], None
+    try:
+        client.wait_ready([p.name for p in model.positioners])
+        client.wait_until(lambda: client.execute_client.server_is_ready(), 30.0, "/execute_merge")
+        time.sleep(1.0)
+        first = memory(system)
+        for k in range(merges):
+            merge = merge_request("time_optimal", 0.0, 0.0).request
+            merge.target_pose.position.x = 0.01 if k % 2 == 0 else 0.0
+            started = time.perf_counter()
+            goal = client.execute_client.send_goal_async(ExecuteMerge.Goal(request=merge))
+            client.wait_until(goal.done, 30.0, "goal acceptance")
+            accepted = time.perf_counter() - started
+            result = goal.result().get_result_async()
+            client.wait_until(result.done, 60.0, "the result")
+            outcome = result.result().result
+            rows.append((k, accepted, outcome.error_code, outcome.position_error, sum(memory(system).values())))
+            print(f"merge {k:3d}: accepted in {accepted * 1e3:6.1f} ms, result {outcome.error_code}, "
+                  f"error {outcome.position_error * 1e3:.4f} mm, total RSS {rows[-1][4]:.1f} MiB")  # fmt: skip
+        last = memory(system)
+    finally:
+        client.close()
+        codes = system.stop()
+    print(f"exit codes {set(codes.values())}")
+    print(f"{'process':<24}{'RSS first MiB':>14}{'RSS last MiB':>14}")
+    for name in first:
+        print(f"{name:<24}{first[name]:>14.1f}{last[name]:>14.1f}")
+    accepted = np.array([r[1] for r in rows])
+    half = len(accepted) // 2
+    print(f"goal acceptance (plan + publish) median first half {np.median(accepted[:half]) * 1e3:.1f} ms, "
+          f"second half {np.median(accepted[half:]) * 1e3:.1f} ms; failures {sum(r[2] != 0 for r in rows)}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
