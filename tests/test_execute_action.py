@@ -4,6 +4,7 @@ and cancel ending in a path-consistent stop."""
 import time
 
 import numpy as np
+import psutil
 import pytest
 from action_msgs.msg import GoalStatus
 
@@ -29,6 +30,7 @@ def cell(tmp_path_factory):
     try:
         client.wait_ready([p.name for p in model.positioners])
         client.wait_until(lambda: client.execute_client.server_is_ready(), 30.0, "/execute_merge")
+        client.system = system
         yield client
     finally:
         client.close()
@@ -79,3 +81,23 @@ def test_cancel_brings_the_cell_to_a_path_consistent_stop(cell):
     time.sleep(0.5)
     assert np.linalg.norm(cell.part_pose.position - position) < 1e-6  # standing still
     assert 0.002 < position[0] < 0.018  # stopped on the way, not at either end
+
+
+def test_repeated_merges_do_not_grow_memory_or_fail(cell):
+    """A short soak: back and forth between two poses; every merge succeeds, no process keeps growing."""
+    processes = {node.name: psutil.Process(node.process.pid) for node in cell.system.nodes}
+
+    def merge_to(x: float) -> None:
+        merge = merge_request("time_optimal", 0.0, 0.0).request
+        merge.target_pose.position.x = x
+        handle = send(cell, ExecuteMerge.Goal(request=merge), [])
+        result = handle.get_result_async()
+        cell.wait_until(result.done, 60.0, "the merge result")
+        assert result.result().result.error_code == ExecuteMerge.Result.SUCCESSFUL, result.result().result.error_string
+
+    merge_to(0.0)
+    before = {name: process.memory_info().rss for name, process in processes.items()}
+    for k in range(6):
+        merge_to(0.004 if k % 2 == 0 else 0.0)
+    growth = {name: (process.memory_info().rss - before[name]) / 2**20 for name, process in processes.items()}
+    assert max(growth.values()) < 20.0, growth
