@@ -1,43 +1,12 @@
-"""Helpers for system tests: real node processes on an isolated DDS domain, and an in-process test node."""
+"""Helper for system tests: an in-process test node on the isolated DDS domain (processes: merging_bringup)."""
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
 import threading
 import time
-from pathlib import Path
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-
-
-class NodeProcess:
-    """A node started as its own process, output to files; stop() sends SIGINT and returns the exit code."""
-
-    def __init__(self, name: str, command: list[str], log_dir: Path):
-        self.name = name
-        self.stdout_path = log_dir / f"{name}.out"
-        self.stderr_path = log_dir / f"{name}.err"
-        self._stdout = self.stdout_path.open("w")
-        self._stderr = self.stderr_path.open("w")
-        self.process = subprocess.Popen(command, stdout=self._stdout, stderr=self._stderr, env=os.environ.copy())
-
-    def stop(self, timeout: float = 15.0) -> int:
-        if self.process.poll() is None:
-            self.process.send_signal(signal.SIGINT)
-            try:
-                self.process.wait(timeout)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
-        self._stdout.close()
-        self._stderr.close()
-        return self.process.returncode
-
-    def output(self) -> str:
-        return self.stdout_path.read_text() + self.stderr_path.read_text()
 
 
 class GraphClient:

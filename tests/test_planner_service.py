@@ -7,10 +7,11 @@ import psutil
 import pytest
 from trajectory_msgs.msg import JointTrajectory
 
+from merging_bringup.processes import NodeProcess
 from merging_interfaces.msg import MergePlan, MergeRequest
 from merging_interfaces.srv import PlanMerge
 
-from .ros_graph import GraphClient, NodeProcess
+from .ros_graph import GraphClient
 
 pytestmark = pytest.mark.system
 
@@ -46,6 +47,7 @@ BAD = [
 @pytest.fixture(scope="module")
 def planner(tmp_path_factory):
     process = NodeProcess("planner", ["planner_node"], tmp_path_factory.mktemp("logs"))
+    process.start()
     graph = GraphClient("service_test")
     trajectories = []
     graph.node.create_subscription(JointTrajectory, "/positioner_1/joint_trajectory", trajectories.append, 10)

@@ -8,21 +8,24 @@ import pytest
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
+from merging_bringup.processes import NodeProcess
 from merging_interfaces.msg import MergePlan, MergeRequest
 from merging_interfaces.srv import PlanMerge
 
-from .ros_graph import GraphClient, NodeProcess
+from .ros_graph import GraphClient
 
 pytestmark = pytest.mark.system
 
 
 def test_planner_and_driver_talk_over_dds_and_stop_cleanly(log_dir):
     planner = NodeProcess("planner", ["planner_node"], log_dir)
+    planner.start()
     driver = NodeProcess(
         "driver",
         ["axis_driver_node", "--ros-args", "-r", "__ns:=/positioner_1", "-p", "positioner:=positioner_1"],
         log_dir,
     )
+    driver.start()
     graph = GraphClient()
     try:
         states = []

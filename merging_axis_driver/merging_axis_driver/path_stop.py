@@ -9,8 +9,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from .joint_trajectory import AxisState, JointTrajectory
 
 
@@ -42,8 +40,3 @@ class PathStop:
             state.velocity * rate,
             state.acceleration * rate**2 + state.velocity * rate_change,
         )
-
-
-def peak_stop_deceleration(velocity: np.ndarray, duration: float) -> np.ndarray:
-    """Largest deceleration (m/s^2) of axes moving at velocity (m/s, constant) when stopped over duration (s)."""
-    return np.abs(velocity) * 1.5 / duration

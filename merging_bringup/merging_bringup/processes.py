@@ -40,6 +40,9 @@ class NodeProcess:
         self.returncode = self.process.returncode
         return self.returncode
 
+    def output(self) -> str:
+        return (self.log_dir / f"{self.name}.log").read_text()
+
 
 def _list(values) -> str:
     return "[" + ", ".join(repr(float(v)) for v in values) + "]"
