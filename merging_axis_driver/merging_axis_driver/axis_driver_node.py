@@ -15,6 +15,7 @@ from merging_interfaces.msg import PathStop as PathStopMsg
 from merging_planner_node.node_runner import PeriodicLoop, run_node
 from merging_planner_node.planning.system_model import default_model_path, load_model
 from merging_planner_node.qos import PATH_STOP_TOPIC, STATE_QOS
+from merging_planner_node.watchdog_clock import WatchdogClock
 
 from .backend import SimServoBackend
 from .faults import LAG_FACTOR, parse_fault
@@ -45,9 +46,8 @@ class AxisDriverNode(Node):
         self.declare_parameter("initial_position", [0.0, 0.0, 0.0])  # m, axis coordinates of the simulated axes
         self.declare_parameter("realtime_priority", 0)  # SCHED_FIFO priority of the loop, 0 = normal scheduling
         self.declare_parameter("path_tolerance", 2e-4)  # m of following error that starts a coordinated stop
-        # s without a peer's status or the force feed; on this 2-core VM, Python loops stall up to ~60 ms (measured),
-        # so the default leaves margin; the internal-force alarm catches a frozen peer first (about 20 ms).
-        self.declare_parameter("heartbeat_timeout", 0.2)
+        # s of silence of a peer's status or of the force feed, counted on this driver's own running time
+        self.declare_parameter("heartbeat_timeout", 0.05)
         self.declare_parameter("internal_force_alarm", 1000.0)  # N of axis force beyond the planned one
         self.declare_parameter("stop_duration", 0.05)  # s from full speed to standstill in a coordinated stop
         self.declare_parameter("fault", "")  # simulation only: stall|lag:<x|y|z>@<s after the trajectory start>
@@ -81,6 +81,8 @@ class AxisDriverNode(Node):
         self.force_feed_time = None
         self.peer_heartbeats = {}
         self.last_loop_time = None
+        self.watchdog_clock = WatchdogClock(self.period)
+        self.longest_silence = 0.0
         self.sequence = 0
         self.status = (DriverStatus.IDLE, "no trajectory")
         self.joint_state_publisher = self.create_publisher(JointState, "joint_states", STATE_QOS)
@@ -166,6 +168,7 @@ class AxisDriverNode(Node):
     def _control_step(self) -> None:
         clock_now = self.get_clock().now()
         now = clock_now.nanoseconds * 1e-9
+        self.watchdog_clock.tick(now)
         reference = self._reference(now)
         # The simulated servo advances by the real elapsed time, so that it keeps pace with the wall clock.
         elapsed = self.period if self.last_loop_time is None else min(max(now - self.last_loop_time, 0.0), MAX_LOOP_GAP)
@@ -174,6 +177,9 @@ class AxisDriverNode(Node):
         measured = self.backend.read()
         # Axis drive force (eq. 8): slider inertia, the ram's weight, and the force the part sim reports at the joint.
         axis_force = self.slider_masses * measured.acceleration + self.slider_weight + self.ball_joint_force
+        peer_silence = {peer: self.watchdog_clock.silence(heard, now) for peer, heard in self.peer_heartbeats.items()}
+        feed_silence = None if self.force_feed_time is None else self.watchdog_clock.silence(self.force_feed_time, now)
+        self.longest_silence = max([*peer_silence.values(), feed_silence or 0.0])
         trajectory = self.trajectory
         if trajectory is not None and self.path_stop is None:
             reason = detect_fault(
@@ -181,9 +187,8 @@ class AxisDriverNode(Node):
                 self.joint_names,
                 reference.position - measured.position,
                 axis_force,
-                now,
-                self.peer_heartbeats,
-                self.force_feed_time,
+                peer_silence,
+                feed_silence,
                 trajectory.planned_effort(now),
             )
             if reason is not None:
@@ -221,7 +226,11 @@ class AxisDriverNode(Node):
         )
         self.controller_state_publisher.publish(controller)
         status = DriverStatus(
-            positioner=self.positioner, sequence=self.sequence, state=self.status[0], message=self.status[1]
+            positioner=self.positioner,
+            sequence=self.sequence,
+            state=self.status[0],
+            message=self.status[1],
+            longest_silence=self.longest_silence,
         )
         self.sequence += 1
         status.header.stamp = stamp

@@ -1,8 +1,9 @@
 """Fault detection of one driver, ROS-free: any of these starts a coordinated path-consistent stop.
 
 - following error |reference - measured| above the path tolerance on any axis;
-- a peer driver's heartbeat (its DriverStatus) older than the heartbeat timeout while moving;
-- the ball-joint force feed from the part older than the timeout while moving;
+- a peer driver's heartbeat (its DriverStatus) silent for longer than the heartbeat timeout while moving;
+- the ball-joint force feed from the part silent for longer than the timeout while moving;
+(silences in s, as counted by the watchdog clock: time the watching driver was itself stalled is left out)
 - an axis drive force above its limit;
 - an axis drive force that departs from the planned one by more than the internal-force alarm (the signature of
   axes that no longer move together: about stiffness x speed, 50 kN/s with the default cell).
@@ -28,12 +29,11 @@ def detect_fault(
     joint_names: list[str],
     following_error: np.ndarray,
     axis_force: np.ndarray,
-    now: float,
-    peer_heartbeats: dict[str, float],
-    force_feed_time: float | None,
+    peer_silence: dict[str, float],
+    force_feed_silence: float | None,
     planned_force: np.ndarray | None = None,
 ) -> str | None:
-    """A message naming the value and the limit, or None. Times in s on the common clock."""
+    """A message naming the value and the limit, or None. Lengths in m, forces in N, silences in s."""
     error = np.abs(following_error)
     worst = int(np.argmax(error))
     if error[worst] > limits.path_tolerance:
@@ -41,15 +41,15 @@ def detect_fault(
             f"{joint_names[worst]}: following error {error[worst] * 1e3:.3f} mm exceeds the path tolerance "
             f"{limits.path_tolerance * 1e3:.3f} mm"
         )
-    for peer, last in sorted(peer_heartbeats.items()):
-        if now - last > limits.heartbeat_timeout:
+    for peer, silence in sorted(peer_silence.items()):
+        if silence > limits.heartbeat_timeout:
             return (
-                f"heartbeat of {peer} missing for {(now - last) * 1e3:.0f} ms "
+                f"heartbeat of {peer} missing for {silence * 1e3:.0f} ms "
                 f"(timeout {limits.heartbeat_timeout * 1e3:.0f} ms)"
             )
-    if force_feed_time is not None and now - force_feed_time > limits.heartbeat_timeout:
+    if force_feed_silence is not None and force_feed_silence > limits.heartbeat_timeout:
         return (
-            f"ball-joint force feed missing for {(now - force_feed_time) * 1e3:.0f} ms "
+            f"ball-joint force feed missing for {force_feed_silence * 1e3:.0f} ms "
             f"(timeout {limits.heartbeat_timeout * 1e3:.0f} ms)"
         )
     if limits.force_limits is not None:
@@ -60,7 +60,7 @@ def detect_fault(
                 f"{joint_names[worst]}: axis force {axis_force[worst]:.0f} N exceeds its limit "
                 f"{limits.force_limits[worst]:.0f} N"
             )
-    if planned_force is not None and force_feed_time is not None:
+    if planned_force is not None and force_feed_silence is not None:
         excess = np.abs(axis_force - planned_force)
         worst = int(np.argmax(excess))
         if excess[worst] > limits.internal_force_alarm:

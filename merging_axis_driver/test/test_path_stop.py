@@ -73,8 +73,8 @@ LIMITS = SupervisionLimits(path_tolerance=2e-4, heartbeat_timeout=0.05, force_li
             {"following_error": np.array([0.0, 3e-4, 0.0])},
             "y: following error 0.300 mm exceeds the path tolerance 0.200",
         ),
-        ({"peer_heartbeats": {"positioner_2": 9.9}}, "heartbeat of positioner_2 missing for 100 ms (timeout 50 ms)"),
-        ({"force_feed_time": 9.9}, "ball-joint force feed missing for 100 ms"),
+        ({"peer_silence": {"positioner_2": 0.1}}, "heartbeat of positioner_2 missing for 100 ms (timeout 50 ms)"),
+        ({"force_feed_silence": 0.1}, "ball-joint force feed missing for 100 ms"),
         ({"axis_force": np.array([6000.0, 0.0, 13000.0])}, "x: axis force 6000 N exceeds its limit 5000 N"),
         ({"planned_force": np.array([0.0, 0.0, 11000.0])}, "z: axis force 13000 N departs from the planned 11000 N"),
     ],
@@ -83,9 +83,8 @@ def test_each_fault_is_detected_with_value_and_limit(kwargs, text):
     arguments = {
         "following_error": np.zeros(3),
         "axis_force": np.array([0.0, 0.0, 13000.0]),
-        "now": 10.0,
-        "peer_heartbeats": {"positioner_2": 9.99},
-        "force_feed_time": 9.99,
+        "peer_silence": {"positioner_2": 0.01},
+        "force_feed_silence": 0.01,
         "planned_force": np.array([0.0, 0.0, 13000.0]),
         **kwargs,
     }
@@ -94,7 +93,7 @@ def test_each_fault_is_detected_with_value_and_limit(kwargs, text):
 
 
 def test_healthy_state_is_not_a_fault():
-    assert detect_fault(LIMITS, JOINTS, np.full(3, 1e-5), np.array([10.0, 0.0, 13e3]), 10.0, {"p": 9.99}, 9.99) is None
+    assert detect_fault(LIMITS, JOINTS, np.full(3, 1e-5), np.array([10.0, 0.0, 13e3]), {"p": 0.049}, 0.049) is None
 
 
 def test_fault_specifications():

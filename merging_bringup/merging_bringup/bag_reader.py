@@ -8,6 +8,8 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
+FOLLOWING = 1  # DriverStatus.FOLLOWING; the decoded messages do not carry the constants
+
 
 def _time(stamp) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
@@ -31,6 +33,7 @@ class MergeRecording:
     plan_events: list = field(default_factory=list)
     path_stops: list = field(default_factory=list)  # (stamp s, origin, reason)
     sequences: dict[str, list] = field(default_factory=dict)
+    following_silence: dict[str, list] = field(default_factory=dict)  # positioner -> longest silences s, following
 
 
 def mcap_file(bag: Path) -> Path:
@@ -63,6 +66,8 @@ def read_recording(bag: Path) -> MergeRecording:
                 recording.plan_events.append(msg)
             elif topic == "/merging/path_stop":
                 recording.path_stops.append((_time(msg.header.stamp), msg.origin, msg.reason))
+            elif topic.endswith("/driver_status") and msg.state == FOLLOWING:
+                recording.following_silence.setdefault(msg.positioner, []).append(msg.longest_silence)
             if topic == "/part/ball_joint_forces" or topic.endswith("/driver_status"):
                 recording.sequences.setdefault(topic, []).append(msg.sequence)
     return recording

@@ -10,11 +10,12 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionClient
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 
 from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import BallJointForces, MergePlan, PathStop
 from merging_interfaces.srv import PlanMerge
+from merging_planner_node.node_runner import SPIN_TIMEOUT
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.ros_conversions import pose_from_msg
 
@@ -24,7 +25,7 @@ class MergeClient:
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node(name, context=self.context)
-        self.part_pose: Pose | None = None
+        self.part_pose_msg: PoseStamped | None = None
         self.peak_internal_force = 0.0
         self.path_stop: PathStop | None = None
         self.node.create_subscription(PathStop, "/merging/path_stop", self._on_path_stop, 10)
@@ -32,13 +33,24 @@ class MergeClient:
         self.node.create_subscription(BallJointForces, "/part/ball_joint_forces", self._on_forces, 10)
         self.plan_client = self.node.create_client(PlanMerge, "/plan_merge")
         self.execute_client = ActionClient(self.node, ExecuteMerge, "/execute_merge")
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.executor.spin)
+        self.closing = threading.Event()
+        self.thread = threading.Thread(target=self._spin, name=f"{name}_spin")
         self.thread.start()
 
+    def _spin(self) -> None:
+        while not self.closing.is_set() and self.context.ok():
+            self.executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+
     def _on_pose(self, msg: PoseStamped) -> None:
-        self.part_pose = pose_from_msg(msg.pose, "/part/pose")
+        self.part_pose_msg = msg
+
+    @property
+    def part_pose(self) -> Pose | None:
+        """The newest measured part pose, m and unit quaternion in the cell frame; converted on demand."""
+        msg = self.part_pose_msg
+        return None if msg is None else pose_from_msg(msg.pose, "/part/pose")
 
     def _on_path_stop(self, msg: PathStop) -> None:
         if self.path_stop is None:
@@ -74,7 +86,7 @@ class MergeClient:
 
     def wait_ready(self, positioners: list[str], timeout: float = 60.0, recording: bool = True) -> None:
         self.wait_until(lambda: self.plan_client.service_is_ready(), timeout, "/plan_merge")
-        self.wait_until(lambda: self.part_pose is not None, timeout, "/part/pose")
+        self.wait_until(lambda: self.part_pose_msg is not None, timeout, "/part/pose")
         self.wait_until(lambda: self.drivers_connected(positioners), timeout, "the four axis drivers")
         if recording:
             topics = ["/part/pose", "/part/ball_joint_forces", "/plan_merge/events"]
@@ -94,8 +106,9 @@ class MergeClient:
         return self.node.get_clock().now().nanoseconds * 1e-9
 
     def close(self) -> None:
-        self.executor.shutdown()
+        self.closing.set()
         self.thread.join(10.0)
+        self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
 

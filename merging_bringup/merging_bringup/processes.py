@@ -15,17 +15,35 @@ from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import SystemModel
 
 
+def cpu_partition() -> tuple[set[int], set[int]]:
+    """(control CPUs, other CPUs): the drivers and the part sim share the last CPU this process may use, the
+    planner, recorder and clients get the rest (all CPUs on a single-CPU machine). On a shared core a pause of
+    that CPU (the VM here pauses vCPUs for up to ~90 ms) freezes every watching and watched node together, so no
+    driver mistakes it for a dead peer; and the planner's bursts of computation cannot delay a control loop."""
+    cpus = sorted(os.sched_getaffinity(0))
+    control = {cpus[-1]}
+    return control, set(cpus[:-1]) or control
+
+
 @dataclass
 class NodeProcess:
     name: str
     command: list[str]
     log_dir: Path
+    cpus: set[int] | None = None  # CPU affinity of every thread of the process; None inherits this process's
     process: subprocess.Popen | None = None
     returncode: int | None = None
 
     def start(self) -> None:
         self.log = (self.log_dir / f"{self.name}.log").open("w")
-        self.process = subprocess.Popen(self.command, stdout=self.log, stderr=subprocess.STDOUT, env=os.environ.copy())
+        cpus = self.cpus
+        self.process = subprocess.Popen(
+            self.command,
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            env=os.environ.copy(),
+            preexec_fn=None if cpus is None else lambda: os.sched_setaffinity(0, cpus),
+        )
 
     def stop(self, timeout: float = 15.0) -> int:
         if self.process.poll() is None:
@@ -62,6 +80,8 @@ class System:
     nodes: list[NodeProcess] = field(default_factory=list)
 
     def __post_init__(self):
+        control_cpus, self.other_cpus = cpu_partition()
+        other_cpus = self.other_cpus
         system = ["-p", f"system_file:={self.system_file}"]
         pose = _list([*self.initial.position, *self.initial.quaternion])
         axes = inverse_kinematics(self.model, self.initial).reshape(4, 3)
@@ -70,6 +90,7 @@ class System:
                 "recorder",
                 ["recorder_node", "--ros-args", "-p", f"bag_root:={self.bag_root}", "-p", f"run_name:={self.run_name}"],
                 self.log_dir,
+                other_cpus,
             )
         )
         self.nodes.append(
@@ -77,6 +98,7 @@ class System:
                 "part_sim",
                 ["part_sim_node", "--ros-args", *system, "-p", f"initial_pose:={pose}", "-p", "realtime_priority:=40"],
                 self.log_dir,
+                control_cpus,
             )
         )
         for positioner, position in zip(self.model.positioners, axes, strict=True):
@@ -86,18 +108,23 @@ class System:
                 arguments += ["-p", f"fault:={self.driver_faults[positioner.name]}"]
             self.nodes.append(
                 NodeProcess(
-                    f"driver_{positioner.name}", ["axis_driver_node", "--ros-args", *system, *arguments], self.log_dir
+                    f"driver_{positioner.name}",
+                    ["axis_driver_node", "--ros-args", *system, *arguments],
+                    self.log_dir,
+                    control_cpus,
                 )
             )
-        self.nodes.append(NodeProcess("planner", ["planner_node", "--ros-args", *system], self.log_dir))
+        self.nodes.append(NodeProcess("planner", ["planner_node", "--ros-args", *system], self.log_dir, other_cpus))
 
     @property
     def bag_directory(self) -> Path:
         return self.bag_root / self.run_name
 
     def start(self) -> None:
+        """Start every node; the calling process (a client) then leaves the control CPU as well."""
         for node in self.nodes:
             node.start()
+        os.sched_setaffinity(0, self.other_cpus)
 
     def stop(self) -> dict[str, int]:
         return {node.name: node.stop() for node in reversed(self.nodes)}

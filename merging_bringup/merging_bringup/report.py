@@ -210,6 +210,21 @@ def write_report(bag: Path, config: str | None = None) -> Path:
                 f"{deviation / static_load * 100:.2f} % of the static load {static_load:.0f} N (target 2 %)"
             )
         lines.append(f"- peak internal force: {internal.max():.1f} N")
+    if recording.following_silence:
+        lines += [
+            "",
+            "## Supervision margin",
+            "",
+            "Longest silence of a watched signal (peer heartbeats, force feed) a driver saw while following, "
+            "counted on its own running time; a silence above the heartbeat timeout (50 ms by default) stops.",
+            "",
+            "| driver | longest silence ms | loops following |",
+            "|---|---|---|",
+        ]
+        lines += [
+            f"| {name} | {max(values) * 1e3:.1f} | {len(values)} |"
+            for name, values in sorted(recording.following_silence.items())
+        ]
     lost = lost_messages(recording)
     lines += ["", "## Recorded topics", "", "| topic | messages | lost (sequence gaps) |", "|---|---|---|"]
     lines += [

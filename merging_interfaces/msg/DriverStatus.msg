@@ -12,3 +12,4 @@ string positioner          # positioner_<i>
 uint8 state
 string message             # why the state was entered
 float64 trajectory_time    # s since the trajectory start, -1 without trajectory
+float64 longest_silence    # s: the longest current silence of a watched signal (peer heartbeats, force feed), on this driver's running time

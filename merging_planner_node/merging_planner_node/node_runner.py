@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 import threading
@@ -9,28 +10,31 @@ import time
 from collections.abc import Callable
 
 import rclpy
-from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 UNTAKEABLE_MESSAGE = "Unable to convert call argument"  # rclpy could not convert a received message (ros2/rclpy#848)
+SPIN_TIMEOUT = 0.1  # s: a spin loop checks for shutdown at least this often
 
 
-def run_node(
-    make_node: Callable[[], Node], args=None, make_executor: Callable[[], Executor] = SingleThreadedExecutor
-) -> None:
+def run_node(make_node: Callable[[], Node], args=None, make_executor: Callable[[], Executor] = EventsExecutor) -> None:
     """Spin the node until Ctrl-C or SIGTERM, then destroy it and shut rclpy down (exit code 0).
 
-    A message that rclpy fails to convert is dropped and logged instead of ending the process.
+    A message that rclpy fails to convert is dropped and logged instead of ending the process. The objects of
+    start-up are frozen out of garbage collection, so a full collection pauses the process for ~0.01 ms instead of
+    ~14 ms (measured with a driver's imports): a control loop must not stall on them.
     """
     rclpy.init(args=args)
     node = None
     try:
         node = make_node()
+        gc.freeze()
         executor = make_executor()
         executor.add_node(node)
         while rclpy.ok():
             try:
-                executor.spin_once()
+                executor.spin_once(timeout_sec=SPIN_TIMEOUT)
             except RuntimeError as error:
                 if UNTAKEABLE_MESSAGE not in str(error):
                     raise

@@ -13,11 +13,11 @@ from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import default_model_path, load_model
 from merging_planner_node.qos import STATE_QOS
 from merging_planner_node.ros_conversions import pose_to_msg
+from merging_planner_node.watchdog_clock import WatchdogClock
 
 from .part_dynamics import CompliantPart
+from .tip_extrapolation import DriveWatchdog, extrapolate_tips
 
-STALE_TIP_AGE = 0.15  # s: an axis heard of no longer is taken as stopped there (its drive watchdog); above the
-# ~100 ms process stalls measured on this VM, so that a stall is not mistaken for a dead drive
 MAX_STEP_GAP = 0.25  # s: a longer stall of this process is not caught up
 
 
@@ -30,6 +30,8 @@ class PartSimNode(Node):
         self.declare_parameter("damping_ratio", 0.7)
         self.declare_parameter("initial_pose", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])  # x y z m, qx qy qz qw
         self.declare_parameter("realtime_priority", 0)  # SCHED_FIFO priority of the loop, 0 = normal scheduling
+        self.declare_parameter("drive_watchdog", 0.05)  # s without a driver's report before its drives stop
+        self.declare_parameter("drive_quick_stop", 0.05)  # s of the drives' own ramp to standstill
         self.model = load_model(self.get_parameter("system_file").value)
         values = list(self.get_parameter("initial_pose").value)
         initial = Pose.from_position_quaternion(values[:3], values[3:], "initial_pose")
@@ -45,6 +47,10 @@ class PartSimNode(Node):
         zero = np.zeros(3)
         self.tip_states = [(np.nan, tip, zero, zero) for tip in ball_joint_positions(self.model, initial)]
         self.period = 1.0 / float(self.get_parameter("rate").value)
+        self.drive_watchdog = DriveWatchdog(
+            float(self.get_parameter("drive_watchdog").value), float(self.get_parameter("drive_quick_stop").value)
+        )
+        self.watchdog_clock = WatchdogClock(self.period)
         self.last_step = None
         self.sequence = 0
         for index, name in enumerate(self.names):
@@ -79,16 +85,20 @@ class PartSimNode(Node):
         seconds = now.nanoseconds * 1e-9
         elapsed = self.period if self.last_step is None else min(max(seconds - self.last_step, 0.0), MAX_STEP_GAP)
         self.last_step = seconds
-        # Each driver samples at its own instants: carry every measured tip state to the start of this step.
+        self.watchdog_clock.tick(seconds)
+        # Each driver samples at its own instants: carry every measured tip state to the start of this step. A
+        # pause of this machine is no lost driver: the drive watchdog counts this node's running time.
         stamps, positions, velocities, accelerations = (
             np.array(column) for column in zip(*self.tip_states, strict=True)
         )
-        age = np.nan_to_num(seconds - elapsed - stamps, nan=0.0)[:, None]
-        stale = age[:, 0] > STALE_TIP_AGE
-        age = np.minimum(age, STALE_TIP_AGE)
-        tips = positions + velocities * age + accelerations * age**2 / 2
-        velocities[stale], accelerations[stale] = 0.0, 0.0
-        self.part.step(tips, velocities + accelerations * age, elapsed)
+        start = seconds - elapsed
+        heard = ~np.isnan(stamps)
+        age = np.where(heard, start - stamps, 0.0)
+        silence = np.array(
+            [self.watchdog_clock.silence(s, start) if h else 0.0 for s, h in zip(stamps, heard, strict=True)]
+        )
+        tips, tip_velocities = extrapolate_tips(self.drive_watchdog, positions, velocities, accelerations, age, silence)
+        self.part.step(tips, tip_velocities, elapsed)
         stamp = now.to_msg()
         pose = PoseStamped(pose=pose_to_msg(self.part.state.pose))
         pose.header.stamp, pose.header.frame_id = stamp, "world"
