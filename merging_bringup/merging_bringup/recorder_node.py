@@ -28,12 +28,17 @@ class RecorderNode(Node):
         run = self.get_parameter("run_name").value or datetime.utcnow().strftime("merge_%Y%m%d_%H%M%S")
         self.bag = BagWriter(Path(self.get_parameter("bag_root").value) / run)
         self.subscriptions_by_topic = {}
+        self.skipped_topics = set()
         self.create_timer(float(self.get_parameter("discovery_period").value), self._discover)
         self.get_logger().info(f"ready: recording into {self.bag.directory}")
 
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
-            if topic in self.subscriptions_by_topic or len(types) != 1:
+            if topic in self.subscriptions_by_topic or topic in self.skipped_topics or len(types) != 1:
+                continue
+            if any(name.startswith("_") for name in topic.split("/")):
+                self.skipped_topics.add(topic)
+                self.get_logger().info(f"not recording {topic}: a hidden topic, as ros2 bag record -a in Jazzy")
                 continue
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
@@ -41,6 +46,7 @@ class RecorderNode(Node):
             try:
                 msg_type = message_class(types[0])
             except (ImportError, AttributeError, ValueError):
+                self.skipped_topics.add(topic)
                 self.get_logger().warning(f"not recording {topic}: type {types[0]} is not importable")
                 continue
             profiles = [qos_to_dict(p.qos_profile) for p in publishers]
