@@ -177,8 +177,10 @@ class AxisDriverNode(Node):
         measured = self.backend.read()
         # Axis drive force (eq. 8): slider inertia, the ram's weight, and the force the part sim reports at the joint.
         axis_force = self.slider_masses * measured.acceleration + self.slider_weight + self.ball_joint_force
-        peer_silence = {peer: self.watchdog_clock.silence(heard, now) for peer, heard in self.peer_heartbeats.items()}
-        feed_silence = None if self.force_feed_time is None else self.watchdog_clock.silence(self.force_feed_time, now)
+        clock = self.watchdog_clock
+        peer_silence = {peer: clock.silence(peer, heard, now) for peer, heard in self.peer_heartbeats.items()}
+        feed = self.force_feed_time
+        feed_silence = None if feed is None else clock.silence("ball_joint_wrench", feed, now)
         self.longest_silence = max([*peer_silence.values(), feed_silence or 0.0])
         trajectory = self.trajectory
         if trajectory is not None and self.path_stop is None:

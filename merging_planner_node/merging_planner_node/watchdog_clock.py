@@ -13,27 +13,39 @@ from collections import deque
 
 
 class WatchdogClock:
-    """Ticked once per loop iteration at now (s, the common clock); period is the loop period (s)."""
+    """Ticked once per loop iteration at now (s, the common clock) from one thread; period is the loop period (s).
+
+    Running time is wall time minus this watcher's own stalls. Each signal's newest stamp is converted to running
+    time once, when first seen, so its silence keeps growing steadily however long it stays silent.
+    """
 
     def __init__(self, period: float, memory: float = 2.0):
         self.period = period
-        self.memory = memory  # s of own stalls kept; silences longer than this are counted on the wall clock
+        self.memory = memory  # s of own stalls kept to convert stamps that arrive late
         self.stalls: deque[tuple[float, float]] = deque()  # (begin, end) s of intervals this watcher was stalled
+        self.total_stalled = 0.0  # s, since the first tick
         self.last_tick: float | None = None
+        self.heard: dict[str, tuple[float, float]] = {}  # signal -> (newest stamp s, its running time s)
 
     def tick(self, now: float) -> None:
         """Record the loop iteration at now; an interval longer than 1.5 periods is a stall after its first."""
         if self.last_tick is not None and now - self.last_tick > 1.5 * self.period:
             self.stalls.append((self.last_tick + self.period, now))
+            self.total_stalled += now - self.last_tick - self.period
         self.last_tick = now
         while self.stalls and self.stalls[0][1] < now - self.memory:
             self.stalls.popleft()
 
-    def stalled_between(self, begin: float, end: float) -> float:
-        """s of own stalls within [begin, end]."""
-        return sum(max(0.0, min(stop, end) - max(start, begin)) for start, stop in self.stalls)
+    def running(self, t: float) -> float:
+        """Running time s at wall time t (s, within the memory)."""
+        stalled_after = sum(max(0.0, end - max(begin, t)) for begin, end in self.stalls)
+        return t - (self.total_stalled - stalled_after)
 
-    def silence(self, last_heard: float, now: float) -> float:
-        """s since last_heard (the stamp of the newest message) during which this watcher was running; negative for
-        a stamp after now."""
-        return now - last_heard - self.stalled_between(last_heard, now)
+    def silence(self, signal: str, last_heard: float, now: float) -> float:
+        """s of running time from last_heard (the stamp of the signal's newest message) to now; negative for a
+        stamp after now."""
+        heard = self.heard.get(signal)
+        if heard is None or heard[0] != last_heard:
+            heard = (last_heard, self.running(last_heard))
+            self.heard[signal] = heard
+        return self.running(now) - heard[1]

@@ -16,7 +16,7 @@ from merging_planner_node.ros_conversions import pose_to_msg
 from merging_planner_node.watchdog_clock import WatchdogClock
 
 from .part_dynamics import CompliantPart
-from .tip_extrapolation import DriveWatchdog, extrapolate_tips
+from .tip_extrapolation import DriveWatchdog, SimulatedDrives
 
 MAX_STEP_GAP = 0.25  # s: a longer stall of this process is not caught up
 
@@ -47,9 +47,10 @@ class PartSimNode(Node):
         zero = np.zeros(3)
         self.tip_states = [(np.nan, tip, zero, zero) for tip in ball_joint_positions(self.model, initial)]
         self.period = 1.0 / float(self.get_parameter("rate").value)
-        self.drive_watchdog = DriveWatchdog(
+        watchdog = DriveWatchdog(
             float(self.get_parameter("drive_watchdog").value), float(self.get_parameter("drive_quick_stop").value)
         )
+        self.drives = SimulatedDrives(watchdog, len(self.model.positioners))
         self.watchdog_clock = WatchdogClock(self.period)
         self.last_step = None
         self.sequence = 0
@@ -95,9 +96,12 @@ class PartSimNode(Node):
         heard = ~np.isnan(stamps)
         age = np.where(heard, start - stamps, 0.0)
         silence = np.array(
-            [self.watchdog_clock.silence(s, start) if h else 0.0 for s, h in zip(stamps, heard, strict=True)]
+            [
+                self.watchdog_clock.silence(name, stamp, start) if known else 0.0
+                for name, stamp, known in zip(self.names, stamps, heard, strict=True)
+            ]
         )
-        tips, tip_velocities = extrapolate_tips(self.drive_watchdog, positions, velocities, accelerations, age, silence)
+        tips, tip_velocities = self.drives.tips(stamps, positions, velocities, accelerations, age, silence)
         self.part.step(tips, tip_velocities, elapsed)
         stamp = now.to_msg()
         pose = PoseStamped(pose=pose_to_msg(self.part.state.pose))
