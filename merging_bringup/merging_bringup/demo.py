@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from merging_interfaces.msg import MergePlan, MergeRequest
+from merging_interfaces.msg import MergeRequest
 from merging_interfaces.srv import PlanMerge
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import default_model_path, load_model
@@ -32,7 +32,6 @@ MISALIGNMENT_MM = (20.0, -15.0, 10.0)
 MISALIGNMENT_DEG = (0.3, -0.2, 0.25)
 POSITION_TOLERANCE = 1e-4  # m
 ORIENTATION_TOLERANCE = np.radians(0.001)  # rad
-STARTUP_REFUSALS = (MergePlan.NO_MEASURED_POSE, MergePlan.DRIVERS_UNAVAILABLE)
 SETTLE_TIME = 2.0  # s after the planned end
 
 
@@ -96,11 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         client = MergeClient()
         client.wait_ready([p.name for p in model.positioners])
         print("system ready; requesting the merge from the measured part pose")
-        plan = client.plan_merge(merge_request(args.profile, 0.005, 0.002))
-        deadline = time.monotonic() + 10.0
-        while plan.error_code in STARTUP_REFUSALS and time.monotonic() < deadline:
-            time.sleep(0.2)  # the planner has not heard the part, or not matched every driver, yet
-            plan = client.plan_merge(merge_request(args.profile, 0.005, 0.002))
+        plan = client.plan_merge_once_ready(merge_request(args.profile, 0.005, 0.002))
         if not plan.success:
             print(f"the planner refused (error {plan.error_code}): {plan.message}", file=sys.stderr)
             return 1
