@@ -32,6 +32,7 @@ FEEDBACK_PERIOD = 0.1  # s
 GOAL_SETTLE = 0.5  # s after the planned end (or a stop) before the result
 GOAL_POSITION, GOAL_ORIENTATION = 1e-4, np.radians(0.001)  # m, rad: the merge's goal tolerance
 CANCEL_STOP_DURATION = 0.05  # s
+RESULT_KEPT = 60.0  # s a finished goal's result stays fetchable (rclpy keeps each plan 900 s by default)
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
@@ -70,6 +71,7 @@ class PlannerNode(Node):
             self._execute,
             cancel_callback=lambda _: CancelResponse.ACCEPT,
             callback_group=ReentrantCallbackGroup(),
+            result_timeout=RESULT_KEPT,
         )
         self.get_logger().info(f"ready: /plan_merge for {len(self.model.positioners)} positioners")
 

@@ -1,5 +1,5 @@
 """Soak: repeated merges on the running simulated cell, back and forth between two poses through /execute_merge.
-Prints per-merge planning round trip and every process's memory, first vs last; asserts nothing.
+Prints per-merge planning round trip and every process's memory, first, middle and last; asserts nothing.
 Run: source env.sh && python tests/benchmarks/bench_soak.py [merges]"""
 
 from __future__ import annotations
@@ -54,6 +54,8 @@ def main() -> None:
             client.wait_until(result.done, 60.0, "the result")
             outcome = result.result().result
             rows.append((k, accepted, outcome.error_code, outcome.position_error, sum(memory(system).values())))
+            if k == merges // 2:
+                middle = memory(system)
             print(f"merge {k:3d}: accepted in {accepted * 1e3:6.1f} ms, result {outcome.error_code}, "
                   f"error {outcome.position_error * 1e3:.4f} mm, total RSS {rows[-1][4]:.1f} MiB")  # fmt: skip
         last = memory(system)
@@ -61,9 +63,9 @@ def main() -> None:
         client.close()
         codes = system.stop()
     print(f"exit codes {set(codes.values())}")
-    print(f"{'process':<24}{'RSS first MiB':>14}{'RSS last MiB':>14}")
+    print(f"{'process':<24}{'RSS first MiB':>14}{'RSS middle MiB':>16}{'RSS last MiB':>14}")
     for name in first:
-        print(f"{name:<24}{first[name]:>14.1f}{last[name]:>14.1f}")
+        print(f"{name:<24}{first[name]:>14.1f}{middle[name]:>16.1f}{last[name]:>14.1f}")
     accepted = np.array([r[1] for r in rows])
     half = len(accepted) // 2
     print(f"goal acceptance (plan + publish) median first half {np.median(accepted[:half]) * 1e3:.1f} ms, "

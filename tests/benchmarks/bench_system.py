@@ -66,6 +66,9 @@ def main() -> None:
             assert plan.success, plan.message
         burst_started = time.perf_counter()
         futures = [client.plan_client.call_async(request) for _ in range(CALLS)]
+        answered = []
+        for future in futures:
+            future.add_done_callback(lambda _: answered.append(time.perf_counter() - burst_started))
         client.wait_until(lambda: all(f.done() for f in futures), 120.0, "the burst answers")
         burst = time.perf_counter() - burst_started
         assert all(f.result().plan.success for f in futures)
@@ -111,6 +114,10 @@ def main() -> None:
     print(f"{'  peer: bare FIFO sleep loop jitter max (ms)':<46}{peer.max() * 1e3:>14.2f}{'':>12}")
     print(f"{'  driver p99 / peer p99':<46}{np.percentile(jitter, 99) / np.percentile(peer, 99):>14.2f}{'':>12}")
     print(f"{f'{CALLS} concurrent requests: all answered in (s)':<46}{burst:>14.2f}{'':>12}")
+    print(f"{'  latency of one request in the burst p50 (s)':<46}{np.median(answered):>14.2f}{'':>12}")
+    print(
+        f"{'  per request: burst / sequential median':<46}{burst / CALLS / statistics.median(latencies):>14.2f}{'':>12}"
+    )
     print(f"{'start skew of the first moving setpoints (ms)':<46}{skew * 1e3:>14.2f}{'<= 2':>12}")
     print(
         f"{'  (first setpoint after the common start, ms)':<46}{(min(first_motion.values()) - start) * 1e3:>14.2f}{'':>12}"
