@@ -39,7 +39,7 @@ def cell(tmp_path_factory):
 
 
 def send(client, goal, feedback):
-    future = client.execute_client.send_goal_async(goal, feedback_callback=lambda f: feedback.append(f.feedback))
+    future = client.send_goal(goal, feedback_callback=lambda f: feedback.append(f.feedback))
     client.wait_until(future.done, 30.0, "goal acceptance")
     handle = future.result()
     assert handle.accepted
@@ -50,7 +50,7 @@ def test_execute_reports_progress_and_succeeds(cell):
     goal = ExecuteMerge.Goal(request=merge_request("time_optimal", 0.005, 0.002).request)
     feedback = []
     handle = send(cell, goal, feedback)
-    result_future = handle.get_result_async()
+    result_future = cell.on_spin_thread(handle.get_result_async)
     cell.wait_until(result_future.done, 60.0, "the merge result")
     result = result_future.result()
     assert result.status == GoalStatus.STATUS_SUCCEEDED
@@ -69,9 +69,9 @@ def test_cancel_brings_the_cell_to_a_path_consistent_stop(cell):
     feedback = []
     handle = send(cell, ExecuteMerge.Goal(request=merge), feedback)
     cell.wait_until(lambda: any(f.status.progress > 0.2 for f in feedback), 30.0, "20 % progress")
-    cancel = handle.cancel_goal_async()
+    cancel = cell.on_spin_thread(handle.cancel_goal_async)
     cell.wait_until(cancel.done, 10.0, "cancel acceptance")
-    result_future = handle.get_result_async()
+    result_future = cell.on_spin_thread(handle.get_result_async)
     cell.wait_until(result_future.done, 30.0, "the cancelled result")
     result = result_future.result()
     assert result.status == GoalStatus.STATUS_CANCELED
@@ -91,7 +91,7 @@ def test_repeated_merges_do_not_grow_memory_or_fail(cell):
         merge = merge_request("time_optimal", 0.0, 0.0).request
         merge.target_pose.position.x = x
         handle = send(cell, ExecuteMerge.Goal(request=merge), [])
-        result = handle.get_result_async()
+        result = cell.on_spin_thread(handle.get_result_async)
         cell.wait_until(result.done, 60.0, "the merge result")
         assert result.result().result.error_code == ExecuteMerge.Result.SUCCESSFUL, result.result().result.error_string
 

@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionClient
 from rclpy.experimental import EventsExecutor
+from rclpy.task import Future
 
 from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import BallJointForces, MergePlan, PathStop
@@ -40,6 +42,18 @@ class MergeClient:
         self.closing = threading.Event()
         self.thread = threading.Thread(target=self._spin, name=f"{name}_spin")
         self.thread.start()
+
+    def on_spin_thread(self, request: Callable[[], Future]) -> Future:
+        """A future for the outcome of request(), an rclpy *_async call made on the spin thread. rclpy 7.1's
+        ActionClient drops a response that arrives before the call has registered its request, leaving the
+        future pending forever (ros2/rclpy#1123); on the thread that handles the responses it cannot race."""
+        outcome = Future()
+        self.executor.create_task(lambda: request().add_done_callback(lambda done: outcome.set_result(done.result())))
+        return outcome
+
+    def send_goal(self, goal: ExecuteMerge.Goal, feedback_callback=None) -> Future:
+        """/execute_merge goal; the future's result is the ClientGoalHandle."""
+        return self.on_spin_thread(lambda: self.execute_client.send_goal_async(goal, feedback_callback))
 
     def _spin(self) -> None:
         while not self.closing.is_set() and self.context.ok():

@@ -47,10 +47,10 @@ def main() -> None:
             merge = merge_request("time_optimal", 0.0, 0.0).request
             merge.target_pose.position.x = 0.01 if k % 2 == 0 else 0.0
             started = time.perf_counter()
-            goal = client.execute_client.send_goal_async(ExecuteMerge.Goal(request=merge))
+            goal = client.send_goal(ExecuteMerge.Goal(request=merge))
             client.wait_until(goal.done, 30.0, "goal acceptance")
             accepted = time.perf_counter() - started
-            result = goal.result().get_result_async()
+            result = client.on_spin_thread(goal.result().get_result_async)
             client.wait_until(result.done, 60.0, "the result")
             outcome = result.result().result
             rows.append((k, accepted, outcome.error_code, outcome.position_error, sum(memory(system).values())))
