@@ -41,6 +41,7 @@ BAD = [
     ({"docking__standoff_distance": 0.01}, MergePlan.INVALID_DOCKING, "axis"),
     ({"docking__standoff_distance": -0.01}, MergePlan.INVALID_DOCKING, "-0.01"),
     ({"execute": True}, MergePlan.DRIVERS_UNAVAILABLE, "positioner_2"),
+    ({"use_measured_pose": True}, MergePlan.NO_MEASURED_POSE, "no /part/pose received within 5 s"),
 ]
 
 

@@ -95,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         client = MergeClient()
         client.wait_ready([p.name for p in model.positioners])
         print("system ready; requesting the merge from the measured part pose")
-        plan = client.plan_merge_once_ready(merge_request(args.profile, 0.005, 0.002))
+        plan = client.plan_merge(merge_request(args.profile, 0.005, 0.002))
         if not plan.success:
             print(f"the planner refused (error {plan.error_code}): {plan.message}", file=sys.stderr)
             return 1

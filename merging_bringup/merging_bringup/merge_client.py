@@ -21,8 +21,6 @@ from merging_planner_node.node_runner import SPIN_TIMEOUT
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.ros_conversions import pose_from_msg
 
-STARTUP_REFUSALS = (MergePlan.NO_MEASURED_POSE, MergePlan.DRIVERS_UNAVAILABLE)
-
 
 class MergeClient:
     def __init__(self, name: str = "merging_operator"):
@@ -117,16 +115,6 @@ class MergeClient:
         future = self.plan_client.call_async(request)
         self.wait_until(future.done, timeout, "the /plan_merge answer")
         return future.result().plan
-
-    def plan_merge_once_ready(self, request: PlanMerge.Request, timeout: float = 10.0) -> MergePlan:
-        """plan_merge, asked again while the planner refuses only because it has not yet heard the part or matched
-        every driver (nothing moves on those refusals), for up to timeout s."""
-        plan = self.plan_merge(request)
-        deadline = time.monotonic() + timeout
-        while plan.error_code in STARTUP_REFUSALS and time.monotonic() < deadline:
-            time.sleep(0.2)
-            plan = self.plan_merge(request)
-        return plan
 
     def now(self) -> float:
         return self.node.get_clock().now().nanoseconds * 1e-9

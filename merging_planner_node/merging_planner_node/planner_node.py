@@ -32,6 +32,7 @@ FEEDBACK_PERIOD = 0.1  # s
 GOAL_SETTLE = 0.5  # s after the planned end (or a stop) before the result
 GOAL_POSITION, GOAL_ORIENTATION = 1e-4, np.radians(0.001)  # m, rad: the merge's goal tolerance
 CANCEL_STOP_DURATION = 0.05  # s
+CONNECT_WAIT = 5.0  # s a request waits for the part pose and the drivers (discovery after a start takes seconds)
 RESULT_KEPT = 60.0  # s a finished goal's result stays fetchable (rclpy keeps each plan 900 s by default)
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
@@ -88,19 +89,22 @@ class PlannerNode(Node):
         verified = None
         try:
             if merge.use_measured_pose:
+                _wait_until(lambda: self._measured_pose is not None)
                 if self._measured_pose is None:
                     raise PlanningError(
-                        ErrorCode.NO_MEASURED_POSE, "use_measured_pose is set but no /part/pose received"
+                        ErrorCode.NO_MEASURED_POSE,
+                        f"use_measured_pose is set but no /part/pose received within {CONNECT_WAIT:.0f} s",
                     )
                 initial = pose_from_msg(self._measured_pose, "measured part pose")
             else:
                 initial = pose_from_msg(merge.initial_pose, "initial_pose")
             if merge.execute:
-                missing = [p.name for p, publisher in zip(self.model.positioners, self.trajectory_publishers, strict=True)
-                           if not self._driver_connected(publisher)]  # fmt: skip
+                _wait_until(lambda: not self._unconnected_drivers())
+                missing = self._unconnected_drivers()
                 if missing:
                     raise PlanningError(
-                        ErrorCode.DRIVERS_UNAVAILABLE, f"no axis driver subscribes to the trajectory of {missing}"
+                        ErrorCode.DRIVERS_UNAVAILABLE,
+                        f"no axis driver connected to the trajectory of {missing} within {CONNECT_WAIT:.0f} s",
                     )
             verified = plan_merge(self.model, spec_from_request(merge, initial))
             start_ns = self.get_clock().now().nanoseconds + round(self.start_delay * 1e9) if merge.execute else 0
@@ -121,13 +125,16 @@ class PlannerNode(Node):
             self.get_logger().warning(f"/plan_merge refused: {plan.message}")
         return plan, verified
 
-    def _driver_connected(self, publisher) -> bool:
-        """An axis driver subscribes to this trajectory topic, and every subscriber the graph knows of is matched
-        to this publisher already (a trajectory published before matching would be lost to that driver)."""
-        subscribers = self.get_subscriptions_info_by_topic(publisher.topic_name)
-        return any(s.node_name == "axis_driver" for s in subscribers) and publisher.get_subscription_count() >= len(
-            subscribers
-        )
+    def _unconnected_drivers(self) -> list[str]:
+        """Positioners whose trajectory topic has no axis driver subscribing, or a subscriber the graph knows of
+        that this publisher has not matched yet (a trajectory published before matching would be lost to it)."""
+        names = []
+        for positioner, publisher in zip(self.model.positioners, self.trajectory_publishers, strict=True):
+            subscribers = self.get_subscriptions_info_by_topic(publisher.topic_name)
+            connected = any(s.node_name == "axis_driver" for s in subscribers)
+            if not connected or publisher.get_subscription_count() < len(subscribers):
+                names.append(positioner.name)
+        return names
 
     def _on_forces(self, msg: BallJointForces) -> None:
         self._peak_internal_force = max(self._peak_internal_force, msg.peak_internal_force)
@@ -212,6 +219,13 @@ class PlannerNode(Node):
             status.position_error, status.orientation_error = pose_from_msg(measured, "/part/pose").distance_to(planned)
         status.peak_internal_force = self._peak_internal_force
         return feedback
+
+
+def _wait_until(condition, timeout: float = CONNECT_WAIT) -> None:
+    """Poll condition() every 10 ms for up to timeout s (the callbacks run on the executor's other threads)."""
+    deadline = time.monotonic() + timeout
+    while not condition() and time.monotonic() < deadline:
+        time.sleep(0.01)
 
 
 def _seconds(stamp) -> float:

@@ -57,7 +57,6 @@ def main() -> None:
         client.wait_ready([p.name for p in model.positioners])
         request = merge_request("time_optimal", 0.005, 0.002)
         request.request.execute = False
-        assert client.plan_merge_once_ready(request).success
         latencies = []
         for _ in range(CALLS):
             started = time.perf_counter()
