@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import threading
-import time
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+
+from merging_planner_node.node_runner import poll_until
 
 
 class GraphClient:
@@ -25,13 +26,10 @@ class GraphClient:
         self.thread.start()
 
     def wait_for(self, predicate, timeout: float, what: str):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            value = predicate()
-            if value:
-                return value
-            time.sleep(0.02)
-        raise TimeoutError(f"timed out after {timeout} s waiting for {what}")
+        value = poll_until(predicate, timeout, 0.02)
+        if not value:
+            raise TimeoutError(f"timed out after {timeout} s waiting for {what}")
+        return value
 
     def call(self, client, request, timeout: float = 30.0):
         future = client.call_async(request)

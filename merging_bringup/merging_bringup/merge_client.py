@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import threading
-import time
 from collections.abc import Callable
 
 import numpy as np
@@ -17,7 +16,7 @@ from rclpy.task import Future
 from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import BallJointForces, MergePlan, PathStop
 from merging_interfaces.srv import PlanMerge
-from merging_planner_node.node_runner import SPIN_TIMEOUT
+from merging_planner_node.node_runner import SPIN_TIMEOUT, poll_until
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.ros_conversions import pose_from_msg
 
@@ -74,12 +73,8 @@ class MergeClient:
         self.peak_internal_force = max(self.peak_internal_force, msg.peak_internal_force)
 
     def wait_until(self, predicate, timeout: float, what: str):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if predicate():
-                return
-            time.sleep(0.05)
-        raise TimeoutError(f"timed out after {timeout:.0f} s waiting for {what}")
+        if not poll_until(predicate, timeout, 0.05):
+            raise TimeoutError(f"timed out after {timeout:.0f} s waiting for {what}")
 
     def recorded(self, topics: list[str]) -> bool:
         """True when the recorder subscribes to every one of topics."""

@@ -47,6 +47,15 @@ def run_node(make_node: Callable[[], Node], args=None, make_executor: Callable[[
         rclpy.try_shutdown()
 
 
+def poll_until(condition: Callable[[], object], timeout: float, interval: float):
+    """condition()'s last value, polled every interval s until it is truthy or timeout s have passed (falsy then).
+    For waiting on what other threads' callbacks deliver."""
+    deadline = time.monotonic() + timeout
+    while not (value := condition()) and time.monotonic() < deadline:
+        time.sleep(interval)
+    return value
+
+
 def set_realtime_priority(node: Node, priority: int) -> None:
     """SCHED_FIFO at priority (1-99) for every thread of the process (executor, DDS, loop); 0 leaves it alone.
     Needs root or CAP_SYS_NICE, else a warning."""

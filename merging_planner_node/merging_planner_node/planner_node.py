@@ -18,7 +18,7 @@ from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import BallJointForces, MergePlan, MergeStatus, PathStop, PlanMergeEvent
 from merging_interfaces.srv import PlanMerge
 
-from .node_runner import run_node
+from .node_runner import poll_until, run_node
 from .planning.errors import ErrorCode, PlanningError
 from .planning.planner import VerifiedPlan, plan_merge
 from .planning.pose import Pose
@@ -33,6 +33,7 @@ GOAL_SETTLE = 0.5  # s after the planned end (or a stop) before the result
 GOAL_POSITION, GOAL_ORIENTATION = 1e-4, np.radians(0.001)  # m, rad: the merge's goal tolerance
 CANCEL_STOP_DURATION = 0.05  # s
 CONNECT_WAIT = 5.0  # s a request waits for the part pose and the drivers (discovery after a start takes seconds)
+POLL_INTERVAL = 0.01  # s; the subscriptions' callbacks run on the executor's other threads
 RESULT_KEPT = 60.0  # s a finished goal's result stays fetchable (rclpy keeps each plan 900 s by default)
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
@@ -89,7 +90,7 @@ class PlannerNode(Node):
         verified = None
         try:
             if merge.use_measured_pose:
-                _wait_until(lambda: self._measured_pose is not None)
+                poll_until(lambda: self._measured_pose is not None, CONNECT_WAIT, POLL_INTERVAL)
                 if self._measured_pose is None:
                     raise PlanningError(
                         ErrorCode.NO_MEASURED_POSE,
@@ -99,7 +100,7 @@ class PlannerNode(Node):
             else:
                 initial = pose_from_msg(merge.initial_pose, "initial_pose")
             if merge.execute:
-                _wait_until(lambda: not self._unconnected_drivers())
+                poll_until(lambda: not self._unconnected_drivers(), CONNECT_WAIT, POLL_INTERVAL)
                 missing = self._unconnected_drivers()
                 if missing:
                     raise PlanningError(
@@ -219,13 +220,6 @@ class PlannerNode(Node):
             status.position_error, status.orientation_error = pose_from_msg(measured, "/part/pose").distance_to(planned)
         status.peak_internal_force = self._peak_internal_force
         return feedback
-
-
-def _wait_until(condition, timeout: float = CONNECT_WAIT) -> None:
-    """Poll condition() every 10 ms for up to timeout s (the callbacks run on the executor's other threads)."""
-    deadline = time.monotonic() + timeout
-    while not condition() and time.monotonic() < deadline:
-        time.sleep(0.01)
 
 
 def _seconds(stamp) -> float:
