@@ -183,7 +183,8 @@ class AxisDriverNode(Node):
         feed_silence = None if feed is None else clock.silence("ball_joint_wrench", feed, now)
         self.longest_silence = max([*peer_silence.values(), feed_silence or 0.0])
         trajectory = self.trajectory
-        if trajectory is not None and self.path_stop is None:
+        # Supervision guards the motion: it is armed from the trajectory's common start, before which all axes hold.
+        if trajectory is not None and self.path_stop is None and now >= trajectory.start_time:
             reason = detect_fault(
                 self.limits,
                 self.joint_names,
