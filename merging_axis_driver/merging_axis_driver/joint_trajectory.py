@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from merging_planner_node.planning.trajectory_interpolation import quintic_hermite as interpolate
+
 VELOCITY_EPSILON = 1e-12  # m/s, "zero" final velocity
 
 
@@ -29,16 +31,10 @@ class AxisState:
 
 
 def quintic_hermite(start: AxisState, end: AxisState, duration: float, t: float) -> AxisState:
-    """Position-velocity-acceleration continuous interpolation over [0, duration]."""
-    h = duration
-    p0, v0, a0 = start.position, start.velocity, start.acceleration
-    p1, v1, a1 = end.position, end.velocity, end.acceleration
-    c3 = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h**2) / (2 * h**3)
-    c4 = (30 * (p0 - p1) + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h**2) / (2 * h**4)
-    c5 = (12 * (p1 - p0) - 6 * (v1 + v0) * h - (a0 - a1) * h**2) / (2 * h**5)
-    position = p0 + v0 * t + a0 / 2 * t**2 + c3 * t**3 + c4 * t**4 + c5 * t**5
-    velocity = v0 + a0 * t + 3 * c3 * t**2 + 4 * c4 * t**3 + 5 * c5 * t**4
-    acceleration = a0 + 6 * c3 * t + 12 * c4 * t**2 + 20 * c5 * t**3
+    """Position-velocity-acceleration continuous interpolation over [0, duration] (the planner verifies this one)."""
+    position, velocity, acceleration, _ = interpolate(
+        start.position, start.velocity, start.acceleration, end.position, end.velocity, end.acceleration, duration, t
+    )
     return AxisState(position, velocity, acceleration)
 
 

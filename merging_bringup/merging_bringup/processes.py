@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from merging_planner_node.process_signals import block_stop_signals
 from merging_planner_node.planning.kinematics import inverse_kinematics
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import SystemModel
@@ -37,12 +38,14 @@ class NodeProcess:
     def start(self) -> None:
         self.log = (self.log_dir / f"{self.name}.log").open("w")
         cpus = self.cpus
+
+        def prepare_child() -> None:
+            block_stop_signals()
+            if cpus is not None:
+                os.sched_setaffinity(0, cpus)
+
         self.process = subprocess.Popen(
-            self.command,
-            stdout=self.log,
-            stderr=subprocess.STDOUT,
-            env=os.environ.copy(),
-            preexec_fn=None if cpus is None else lambda: os.sched_setaffinity(0, cpus),
+            self.command, stdout=self.log, stderr=subprocess.STDOUT, env=os.environ.copy(), preexec_fn=prepare_child
         )
 
     def stop(self, timeout: float = 15.0) -> int:

@@ -1,4 +1,4 @@
-"""The Jazzy main() pattern shared by every node of the project: init, spin, clean shutdown on SIGINT/SIGTERM."""
+"""The Jazzy main() pattern shared by every node of the project: init, spin, clean shutdown on SIGINT/SIGTERM;\nthe control loop thread of the nodes that have one."""
 
 from __future__ import annotations
 
@@ -10,38 +10,47 @@ import time
 from collections.abc import Callable
 
 import rclpy
-from rclpy.executors import Executor, ExternalShutdownException
+from rclpy.executors import Executor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from . import process_signals
 
 UNTAKEABLE_MESSAGE = "Unable to convert call argument"  # rclpy could not convert a received message (ros2/rclpy#848)
 SPIN_TIMEOUT = 0.1  # s: a spin loop checks for shutdown at least this often
 
 
 def run_node(make_node: Callable[[], Node], args=None, make_executor: Callable[[], Executor] = EventsExecutor) -> None:
-    """Spin the node until Ctrl-C or SIGTERM, then destroy it and shut rclpy down (exit code 0).
+    """Spin the node until SIGINT or SIGTERM, then stop the executor, destroy the node and shut rclpy down, in
+    that order (exit code 0 at any moment of the process's life; see process_signals).
 
-    A message that rclpy fails to convert is dropped and logged instead of ending the process. The objects of
-    start-up are frozen out of garbage collection, so a full collection pauses the process for ~0.01 ms instead of
-    ~14 ms (measured with a driver's imports): a control loop must not stall on them.
+    rclpy's own signal handlers are not installed: they shut the context down under the spinning executor, whose
+    next spin_once then fails to create its timeout timer. A node's destroy_node() first ends its own threads and
+    long-running callbacks. A message that rclpy fails to convert is dropped and logged instead of ending the
+    process. The objects of start-up are frozen out of garbage collection, so a full collection pauses the process
+    for ~0.01 ms instead of ~14 ms (measured with a driver's imports): a control loop must not stall on them.
     """
-    rclpy.init(args=args)
-    node = None
+    process_signals.install()
+    if process_signals.stop_requested.is_set():
+        return
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    node = executor = None
     try:
         node = make_node()
         gc.freeze()
         executor = make_executor()
         executor.add_node(node)
-        while rclpy.ok():
+        while not process_signals.stop_requested.is_set():
             try:
                 executor.spin_once(timeout_sec=SPIN_TIMEOUT)
             except RuntimeError as error:
                 if UNTAKEABLE_MESSAGE not in str(error):
                     raise
                 node.get_logger().error(f"dropped a received message rclpy could not convert: {error}")
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
     finally:
+        if executor is not None:
+            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
@@ -90,13 +99,8 @@ class PeriodicLoop:
     def _run(self) -> None:
         set_realtime_priority(self.node, self.priority)
         deadline = time.monotonic()
-        while not self._stop.is_set() and self.node.context.ok():
-            try:
-                self.step()
-            except Exception:
-                if self.node.context.ok():
-                    raise
-                return  # shutdown raced the step: its publishers are already invalid
+        while not self._stop.is_set():
+            self.step()
             deadline += self.period
             delay = deadline - time.monotonic()
             if delay < 0.0:

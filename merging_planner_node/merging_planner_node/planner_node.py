@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import copy
+import threading
 import time
 
 import numpy as np
@@ -23,6 +26,7 @@ from .planning.errors import ErrorCode, PlanningError
 from .planning.planner import VerifiedPlan, plan_merge
 from .planning.pose import Pose
 from .planning.system_model import ConfigError, default_model_path, load_model
+from .planning.verification import POINT_PERIOD
 from .qos import PATH_STOP_TOPIC
 from .ros_conversions import plan_to_msg, pose_from_msg, spec_from_request, time_msg
 
@@ -34,6 +38,7 @@ GOAL_POSITION, GOAL_ORIENTATION = 1e-4, np.radians(0.001)  # m, rad: the merge's
 CANCEL_STOP_DURATION = 0.05  # s
 CONNECT_WAIT = 5.0  # s a request waits for the part pose and the drivers (discovery after a start takes seconds)
 POLL_INTERVAL = 0.01  # s; the subscriptions' callbacks run on the executor's other threads
+SHUTDOWN_WAIT = 10.0  # s destroy_node waits for callbacks in flight (a plan takes < 1 s)
 RESULT_KEPT = 60.0  # s a finished goal's result stays fetchable (rclpy keeps each plan 900 s by default)
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
@@ -43,13 +48,20 @@ class PlannerNode(Node):
         super().__init__("merging_planner")
         self.declare_parameter("system_file", str(default_model_path()))
         self.declare_parameter("start_delay", 1.0)  # s between the answer and the common trajectory start
-        self.declare_parameter(
-            "point_period", 0.1
-        )  # s between trajectory points (quintic interpolation error < 0.1 um)
+        # s, longest interval between trajectory points (also placed at every jerk switch; the verification checks
+        # the drivers' interpolation of exactly these points)
+        self.declare_parameter("point_period", POINT_PERIOD)
         self.model = load_model(self.get_parameter("system_file").value)
         self.start_delay = float(self.get_parameter("start_delay").value)
         self.point_period = float(self.get_parameter("point_period").value)
         self._measured_pose, self._measured_time = None, 0.0
+        # One merge at a time: an execution is refused with BUSY until the running one has ended (s, node clock).
+        self._schedule_lock = threading.Lock()
+        self._busy_until = 0.0
+        # Shutdown: long-running callbacks end early, and destroy_node waits for every callback in flight.
+        self._closing = threading.Event()
+        self._in_flight = 0
+        self._in_flight_changed = threading.Condition()
         self.trajectory_publishers = [
             self.create_publisher(JointTrajectory, f"/{p.name}/joint_trajectory", 10) for p in self.model.positioners
         ]
@@ -81,16 +93,51 @@ class PlannerNode(Node):
         self._measured_pose, self._measured_time = msg.pose, _seconds(msg.header.stamp)
 
     def _on_plan_merge(self, request: PlanMerge.Request, response: PlanMerge.Response) -> PlanMerge.Response:
-        response.plan, _ = self._plan(request.request)
+        with self._callback_in_flight():
+            response.plan, _ = self._plan(request.request)
         return response
+
+    @contextlib.contextmanager
+    def _callback_in_flight(self):
+        with self._in_flight_changed:
+            self._in_flight += 1
+        try:
+            yield
+        finally:
+            with self._in_flight_changed:
+                self._in_flight -= 1
+                self._in_flight_changed.notify_all()
+
+    def _wait(self, condition, timeout: float):
+        """poll_until that gives up as soon as the node is shutting down."""
+        return poll_until(lambda: condition() or self._closing.is_set(), timeout, POLL_INTERVAL) and condition()
+
+    def _reserve_execution(self) -> None:
+        """Claim the cell for one merge, or refuse with BUSY while another is executing or being planned."""
+        with self._schedule_lock:
+            now = self._now()
+            if now < self._busy_until:
+                remaining = "being planned" if self._busy_until == float("inf") else f"{self._busy_until - now:.1f} s"
+                raise PlanningError(
+                    ErrorCode.BUSY, f"another merge is executing ({remaining} left); one merge at a time"
+                )
+            self._busy_until = float("inf")
+
+    def _release_execution(self, until: float) -> None:
+        with self._schedule_lock:
+            self._busy_until = until
 
     def _plan(self, merge) -> tuple[MergePlan, VerifiedPlan | None]:
         """Plan (and with merge.execute publish) one request; every call is also published as a PlanMergeEvent."""
         started = time.perf_counter()
         verified = None
+        reserved = False
         try:
+            if merge.execute:
+                self._reserve_execution()
+                reserved = True
             if merge.use_measured_pose:
-                poll_until(lambda: self._measured_pose is not None, CONNECT_WAIT, POLL_INTERVAL)
+                self._wait(lambda: self._measured_pose is not None, CONNECT_WAIT)
                 if self._measured_pose is None:
                     raise PlanningError(
                         ErrorCode.NO_MEASURED_POSE,
@@ -100,23 +147,28 @@ class PlannerNode(Node):
             else:
                 initial = pose_from_msg(merge.initial_pose, "initial_pose")
             if merge.execute:
-                poll_until(lambda: not self._unconnected_drivers(), CONNECT_WAIT, POLL_INTERVAL)
+                self._wait(lambda: not self._unconnected_drivers(), CONNECT_WAIT)
                 missing = self._unconnected_drivers()
                 if missing:
                     raise PlanningError(
                         ErrorCode.DRIVERS_UNAVAILABLE,
                         f"no axis driver connected to the trajectory of {missing} within {CONNECT_WAIT:.0f} s",
                     )
-            verified = plan_merge(self.model, spec_from_request(merge, initial))
+            verified = plan_merge(self.model, spec_from_request(merge, initial), point_period=self.point_period)
             start_ns = self.get_clock().now().nanoseconds + round(self.start_delay * 1e9) if merge.execute else 0
-            plan = plan_to_msg(verified, self.point_period, time_msg(start_ns))
+            plan = plan_to_msg(verified, time_msg(start_ns))
             if merge.execute:
                 for publisher, trajectory in zip(self.trajectory_publishers, plan.trajectories, strict=True):
                     publisher.publish(trajectory)
+                self._release_execution(start_ns * 1e-9 + verified.plan.duration + GOAL_SETTLE)
+                reserved = False
         except PlanningError as error:
             plan = MergePlan(success=False, error_code=int(error.code), message=error.message)
         except ConfigError as error:
             plan = MergePlan(success=False, error_code=MergePlan.INTERNAL_ERROR, message=str(error))
+        finally:
+            if reserved:
+                self._release_execution(0.0)
         event = PlanMergeEvent(request=merge, plan=plan, planning_time=time.perf_counter() - started)
         event.header.stamp = self.get_clock().now().to_msg()
         self.event_publisher.publish(event)
@@ -142,16 +194,24 @@ class PlannerNode(Node):
 
     def _on_path_stop(self, msg: PathStop) -> None:
         self._path_stop = msg
+        with self._schedule_lock:
+            self._busy_until = min(self._busy_until, _seconds(msg.header.stamp) + msg.stop_duration + GOAL_SETTLE)
 
     def _execute(self, goal_handle) -> ExecuteMerge.Result:
+        with self._callback_in_flight():
+            return self._execute_goal(goal_handle)
+
+    def _execute_goal(self, goal_handle) -> ExecuteMerge.Result:
         """Plan, execute, report progress at 10 Hz; cancel or a driver's stop ends in a coordinated stop."""
-        merge = goal_handle.request.request
+        merge = copy.copy(goal_handle.request.request)
         merge.execute = True
         self._path_stop, self._peak_internal_force = None, 0.0
         plan, verified = self._plan(merge)
         result = ExecuteMerge.Result(plan=plan)
         if verified is None:
-            result.error_code, result.error_string = ExecuteMerge.Result.INVALID_GOAL, plan.message
+            busy = plan.error_code == MergePlan.BUSY
+            result.error_code = ExecuteMerge.Result.BUSY if busy else ExecuteMerge.Result.INVALID_GOAL
+            result.error_string = plan.message
             goal_handle.abort()
             return result
         start = plan.start_time.sec + plan.start_time.nanosec * 1e-9
@@ -164,7 +224,11 @@ class PlannerNode(Node):
             if self._path_stop is not None:
                 end = min(end, _seconds(self._path_stop.header.stamp) + self._path_stop.stop_duration + GOAL_SETTLE)
             goal_handle.publish_feedback(self._feedback(verified, start, plan))
-            time.sleep(FEEDBACK_PERIOD)
+            if self._closing.wait(FEEDBACK_PERIOD):
+                result.error_code = ExecuteMerge.Result.INVALID_GOAL
+                result.error_string = "the planner is shutting down; the drivers finish the verified trajectories"
+                goal_handle.abort()
+                return result
         feedback = self._feedback(verified, start, plan)
         result.final_pose = self._measured_pose or PoseMsg()
         result.position_error, result.orientation_error = self._target_error(verified)
@@ -220,6 +284,13 @@ class PlannerNode(Node):
             status.position_error, status.orientation_error = pose_from_msg(measured, "/part/pose").distance_to(planned)
         status.peak_internal_force = self._peak_internal_force
         return feedback
+
+
+    def destroy_node(self):
+        self._closing.set()
+        with self._in_flight_changed:
+            self._in_flight_changed.wait_for(lambda: self._in_flight == 0, SHUTDOWN_WAIT)
+        return super().destroy_node()
 
 
 def _seconds(stamp) -> float:

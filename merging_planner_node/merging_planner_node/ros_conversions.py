@@ -50,12 +50,12 @@ def time_msg(nanoseconds: int) -> Time:
     return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
 
 
-def trajectories(verified: VerifiedPlan, point_period: float, start_time: Time) -> list[JointTrajectory]:
-    """One JointTrajectory per positioner sampled every point_period s (and at every segment end), with positions,
-    velocities and accelerations so that a quintic-interpolating driver reproduces the plan."""
+def trajectories(verified: VerifiedPlan, start_time: Time) -> list[JointTrajectory]:
+    """One JointTrajectory per positioner with the verified points (positions, velocities, accelerations, planned
+    efforts): a quintic-interpolating driver executes exactly the reference the verification checked."""
     plan = verified.plan
-    times = plan.sample_times(1.0 / point_period)
-    samples = plan.sample(times)
+    samples = verified.report.points
+    times = samples.time
     messages = []
     for index, positioner in enumerate(plan.model.positioners):
         columns = slice(3 * index, 3 * index + 3)
@@ -75,11 +75,11 @@ def trajectories(verified: VerifiedPlan, point_period: float, start_time: Time) 
     return messages
 
 
-def plan_to_msg(verified: VerifiedPlan, point_period: float, start_time: Time) -> MergePlan:
+def plan_to_msg(verified: VerifiedPlan, start_time: Time) -> MergePlan:
     plan, report, model = verified.plan, verified.report, verified.plan.model
     msg = MergePlan(success=True, error_code=MergePlan.SUCCESS)
-    msg.message = f"{plan.profile} plan of {plan.duration:.3f} s verified at {report.sample_rate:.0f} Hz"
-    msg.trajectories = trajectories(verified, point_period, start_time)
+    msg.message = f"{plan.profile} plan of {plan.duration:.3f} s verified on {report.reference}"
+    msg.trajectories = trajectories(verified, start_time)
     msg.start_time = start_time
     msg.duration = duration_msg(plan.duration)
     msg.alignment_duration = plan.phase_duration("align")

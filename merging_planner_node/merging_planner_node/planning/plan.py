@@ -123,6 +123,17 @@ class Plan:
             axis_force=force,
         )
 
+    def knot_times(self, point_period: float) -> np.ndarray:
+        """Trajectory point times (s): every segment's ends and jerk switches, and between them at most point_period
+        apart, so that a driver's quintic interpolation never spans a jerk switch."""
+        pieces = []
+        for segment in self.segments:
+            bounds = np.concatenate([[0.0], segment.scaling.switch_times, [segment.duration]])
+            for low, high in zip(bounds[:-1], bounds[1:], strict=True):
+                count = int(np.ceil((high - low) / point_period)) + 1
+                pieces.append(segment.start_time + np.linspace(low, high, count))
+        return np.unique(np.concatenate(pieces))
+
     def sample_times(self, rate: float) -> np.ndarray:
         """Times covering every segment at >= rate Hz, both ends of each segment included."""
         pieces = []

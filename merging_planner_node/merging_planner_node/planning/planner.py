@@ -20,7 +20,7 @@ from .plan import Plan, PlanSegment
 from .pose import Pose
 from .system_model import SystemModel
 from .time_scaling import QuinticScaling, SCurveScaling
-from .verification import VerificationReport, verify_plan
+from .verification import POINT_PERIOD, VerificationReport, verify_plan
 
 PROFILES = ("quintic", "time_optimal")
 QUINTIC_GRID = 4001  # tau samples for the closed-form quintic duration
@@ -238,8 +238,11 @@ def _validate(spec: MergeSpec) -> np.ndarray | None:
     return axis / norm
 
 
-def plan_merge(model: SystemModel, spec: MergeSpec, verification_rate: float = 1000.0) -> VerifiedPlan:
-    """Plan, verify at >= verification_rate Hz, and return; raises PlanningError with a code and a precise message."""
+def plan_merge(
+    model: SystemModel, spec: MergeSpec, verification_rate: float = 1000.0, point_period: float = POINT_PERIOD
+) -> VerifiedPlan:
+    """Plan, verify at >= verification_rate Hz the reference the drivers execute from points every <= point_period
+    s, and return; raises PlanningError with a code and a precise message."""
     docking_axis = _validate(spec)
     standoff = spec.target
     if docking_axis is not None:
@@ -266,4 +269,4 @@ def plan_merge(model: SystemModel, spec: MergeSpec, verification_rate: float = 1
             f"initial and target pose coincide within {ZERO_MOTION:g} m and rad: nothing to move",
         )
     plan = Plan(model, spec.profile, tuple(segments))
-    return VerifiedPlan(plan, verify_plan(plan, verification_rate), standoff)
+    return VerifiedPlan(plan, verify_plan(plan, verification_rate, point_period), standoff)

@@ -32,6 +32,11 @@ class QuinticScaling:
         u3 = 60.0 * (1.0 - 6.0 * tau + 6.0 * tau**2)
         return u, u1, u2, u3
 
+    @property
+    def switch_times(self) -> np.ndarray:
+        """Interior instants (s) where the jerk jumps: none, the quintic is smooth."""
+        return np.zeros(0)
+
     def evaluate(self, t: np.ndarray):
         t = np.asarray(t, dtype=float)
         u, u1, u2, u3 = self.unit(t / self.duration)
@@ -106,6 +111,12 @@ class SCurveScaling:
     @property
     def duration(self) -> float:
         return self.unscaled_duration * self.time_scale
+
+    @property
+    def switch_times(self) -> np.ndarray:
+        """Interior instants (s) where the jerk jumps: the starts of the non-empty phases after the first."""
+        starts = self._starts[1:-1][self._durations[1:] > 0.0] * self.time_scale
+        return starts[(starts > 0.0) & (starts < self.duration)]
 
     def evaluate(self, t: np.ndarray):
         t = np.asarray(t, dtype=float)

@@ -1,0 +1,31 @@
+"""Graceful stop of a node process on SIGINT/SIGTERM at any moment, ROS-free (standard library only).
+
+install() replaces the default handlers (and rclpy's, which shut the context down under a spinning executor) by
+one that only sets stop_requested; the process then leaves its spin loop, destroys its node and shuts rclpy down
+in order. Launchers start node processes with SIGINT/SIGTERM blocked (blocked_stop_signals), so that a signal sent
+while the interpreter is still importing stays pending until install() unblocks it instead of raising there.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+stop_requested = threading.Event()
+
+
+def _request_stop(signum, frame) -> None:
+    stop_requested.set()
+
+
+def install() -> None:
+    """Route SIGINT/SIGTERM to stop_requested and deliver any that arrived while they were blocked."""
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, _request_stop)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
+
+
+def block_stop_signals() -> None:
+    """For a launcher's preexec_fn: the child starts with SIGINT/SIGTERM pending instead of delivered."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
