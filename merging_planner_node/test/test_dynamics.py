@@ -6,10 +6,11 @@ from scipy.spatial.transform import Rotation
 
 from merging_planner_node.planning.dynamics import (
     ball_joint_forces,
-    generalized_wrench,
+    axis_forces,
     min_norm_axis_forces,
     null_space_basis,
     null_space_projector,
+    part_wrench,
     structure_matrix,
 )
 from merging_planner_node.planning.errors import PlanningError
@@ -26,10 +27,9 @@ vec = st.tuples(*[st.floats(-1.0, 1.0)] * 3).map(np.array)
 rotvec = st.tuples(*[st.floats(-0.05, 0.05)] * 3).map(np.array)
 
 
-def random_state(model, rv, a, w, alpha, qdd_scale):
+def random_state(model, rv, a, w, alpha, scale):
     rotation = Rotation.from_rotvec(rv).as_matrix()
-    qdd = np.tile(a, 4) * qdd_scale
-    wrench = generalized_wrench(model, rotation, a * 0.01, w * 0.01, alpha * 0.001, qdd * 0.01)
+    wrench = part_wrench(model, rotation, a * 0.01 * scale, w * 0.01, alpha * 0.001)
     return rotation, structure_matrix(model, rotation), wrench
 
 
@@ -63,8 +63,7 @@ def test_paper_left_inverse_does_not_exist(model):
 def test_static_load_of_the_default_scenario(model):
     rotation = np.eye(3)
     zero = np.zeros((1, 3))
-    wrench = generalized_wrench(model, rotation, zero, zero, zero, np.zeros((1, 12)))
-    forces = min_norm_axis_forces(structure_matrix(model, rotation), wrench)[0].reshape(4, 3)
+    forces = axis_forces(model, rotation, zero, zero, zero, np.zeros((1, 12)))[0].reshape(4, 3)
     g = 9.80665
     np.testing.assert_allclose(forces[:, 2], 5000 * g / 4 + 100 * g, rtol=1e-12)
     np.testing.assert_allclose(forces[:, :2], 0.0, atol=1e-9)
@@ -109,7 +108,7 @@ def test_newton_euler_against_momentum_finite_differences(model, small_correctio
 def test_bounded_distribution_respects_limits_and_wrench(model):
     rotation = Rotation.from_rotvec([0.0, 0.0, 0.01]).as_matrix()
     zero = np.zeros((1, 3))
-    wrench = generalized_wrench(model, rotation, np.array([[0.05, 0.0, 0.0]]), zero, zero, np.zeros((1, 12)))[0]
+    wrench = part_wrench(model, rotation, np.array([[0.05, 0.0, 0.0]]), zero, zero)[0]
     structure = structure_matrix(model, rotation)[0]
     limits = model.axis_limit("f_max")
     unbounded = distribute_forces(structure, wrench, limits)
@@ -124,7 +123,7 @@ def test_bounded_distribution_respects_limits_and_wrench(model):
 def test_infeasible_distribution_is_reported(model):
     structure = structure_matrix(model, np.eye(3))[0]
     zero = np.zeros((1, 3))
-    wrench = generalized_wrench(model, np.eye(3), zero, zero, zero, np.zeros((1, 12)))[0]
+    wrench = part_wrench(model, np.eye(3), zero, zero, zero)[0]
     limits = model.axis_limit("f_max").copy()
     limits[2::3] = 10000.0  # 4 x 10 kN < 53 kN of weight
     with pytest.raises(PlanningError, match="no axis force distribution"):
@@ -135,9 +134,7 @@ def test_paper_objective_optimum_is_the_min_norm_force(model):
     rotation = Rotation.from_rotvec([0.001, -0.002, 0.003])
     twist = np.array([0.01, -0.005, 0.002, 0.0001, 0.0002, -0.0001])
     zero = np.zeros((1, 3))
-    wrench = generalized_wrench(
-        model, rotation.as_matrix(), np.array([[0.003, 0.0, 0.0]]), zero, zero, np.zeros((1, 12))
-    )[0]
+    wrench = part_wrench(model, rotation.as_matrix(), np.array([[0.003, 0.0, 0.0]]), zero, zero)[0]
     structure = structure_matrix(model, rotation.as_matrix())[0]
     for c2 in (0.0, 1.0, 1e6):
         forces, velocities = minimize_paper_objective(

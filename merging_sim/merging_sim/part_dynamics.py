@@ -1,9 +1,10 @@
 """The simulated part: a rigid body on four compliant ball joints, ROS-free, SI units, world frame.
 
 Each joint is a spring-damper per axis between the positioner tip and the ball-joint centre on the part:
-f_i = f0_i + k (tip_i - b_i) + c (tip_dot_i - b_dot_i), the force on the part. f0_i is the gravity preload the cell
-is calibrated at (the minimum-norm static share at the nominal pose), so a perfectly synchronous cell holds the part
-exactly on the planned pose, and any mismatch between the 12 axes shows up as internal force, as on a real cell.
+f_i = f0_i + k (tip_i - b_i) + c (tip_dot_i - b_dot_i), the force on the part. f0_i is the gravity preload: the
+minimum-norm share of the part's weight at its current attitude, so a perfectly synchronous cell holds the part
+exactly on the planned pose with no internal force (for any slider masses), and any mismatch between the 12 axes
+shows up as internal force, as on a real cell.
 """
 
 from __future__ import annotations
@@ -14,10 +15,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from merging_planner_node.planning.dynamics import (
-    generalized_wrench,
     min_norm_axis_forces,
     null_space_projector,
-    slider_loads,
+    part_wrench,
     structure_matrix,
 )
 from merging_planner_node.planning.kinematics import lever_arms, skew
@@ -48,13 +48,12 @@ class PartState:
         return Pose(self.position.copy(), Rotation.from_matrix(self.rotation))
 
 
-def static_preload(model: SystemModel) -> np.ndarray:
-    """(4, 3) ball-joint forces on the part at rest at the nominal pose (minimum-norm share), N."""
-    matrix = model.nominal_rotation.as_matrix()
+def static_preload(model: SystemModel, rotation: np.ndarray) -> np.ndarray:
+    """(4, 3) ball-joint forces on the part that hold it at rest at attitude rotation (3, 3): the minimum-norm
+    share W^+ P_part of its weight, N (no internal force)."""
     zero = np.zeros((1, 3))
-    wrench = generalized_wrench(model, matrix, zero, zero, zero, np.zeros((1, 12)))
-    axis_forces = min_norm_axis_forces(structure_matrix(model, matrix), wrench)
-    return axis_forces.reshape(4, 3) - slider_loads(model, np.zeros((1, 12)))[0]
+    wrench = part_wrench(model, rotation, zero, zero, zero)
+    return min_norm_axis_forces(structure_matrix(model, rotation), wrench).reshape(4, 3)
 
 
 class CompliantPart:
@@ -64,9 +63,8 @@ class CompliantPart:
         self.model = model
         self.stiffness = stiffness
         self.damping = 2.0 * damping_ratio * np.sqrt(stiffness * model.part_mass / 4.0)
-        self.preload = static_preload(model)
         self.state = PartState(initial.position.copy(), initial.rotation.as_matrix(), np.zeros(3), np.zeros(3))
-        self.joint_forces = self.preload.copy()
+        self.joint_forces = static_preload(model, self.state.rotation)
 
     def ball_joints(self) -> tuple[np.ndarray, np.ndarray]:
         """(4, 3) world positions m and velocities m/s of the ball-joint centres on the part."""
@@ -76,7 +74,8 @@ class CompliantPart:
     def forces(self, tips: np.ndarray, tip_velocities: np.ndarray) -> np.ndarray:
         """(4, 3) force on the part at each joint for tip positions m and velocities m/s (world)."""
         joints, joint_velocities = self.ball_joints()
-        return self.preload + self.stiffness * (tips - joints) + self.damping * (tip_velocities - joint_velocities)
+        preload = static_preload(self.model, self.state.rotation)
+        return preload + self.stiffness * (tips - joints) + self.damping * (tip_velocities - joint_velocities)
 
     def step(self, tips: np.ndarray, tip_velocities: np.ndarray, duration: float, max_step: float = 5e-3) -> None:
         """Advance by duration s with the tips moving linearly at tip_velocities from tips."""

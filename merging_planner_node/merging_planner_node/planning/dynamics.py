@@ -1,10 +1,12 @@
 """Newton-Euler dynamics of part and sliders (Du & Zou eq. 6-11), world frame, SI units, batched over samples.
 
 Part:    m_p a - m_p g = sum f_i,   I_w alpha + omega x I_w omega = sum rho_i x f_i,   rho_i = R r_i, I_w = R I_p R^T
-Sliders: F_i = M_i q_ddot_i + f_i - m_iz g   (eq. 8; f_i is the ball-joint force on the part)
-Together P = W F (eq. 9) with W = [I3 ... I3; [rho_1]x ... [rho_4]x] (6 x 12). The paper writes the moment rows in the
-part frame ([r_i]x R^-1); that is the same equations premultiplied by blockdiag(I, R^T), so the solution set of
-W F = P, its minimum-norm element and its null space are the same.
+         i.e. P_part = W f with W = [I3 ... I3; [rho_1]x ... [rho_4]x] (6 x 12), f the ball-joint forces on the part
+Sliders: F_i = M_i q_ddot_i + f_i - m_iz g = f_i + L_i   (eq. 8)
+The ball joints carry the part's wrench, f = W^+ P_part (minimum norm; W^+ = W^T (W W^T)^-1) plus any internal force
+in null(W); each slider's load L_i stays on its own axis. The paper writes the moment rows in the part frame
+([r_i]x R^-1); that is the same equations premultiplied by blockdiag(I, R^T), so the solution set, its
+minimum-norm element and its null space are the same.
 """
 
 from __future__ import annotations
@@ -40,7 +42,29 @@ def slider_loads(model: SystemModel, axis_accelerations: np.ndarray, gravity: bo
     return loads
 
 
-def generalized_wrench(
+def part_wrench(
+    model: SystemModel,
+    rotation_matrices: np.ndarray,
+    com_acceleration: np.ndarray,
+    angular_velocity: np.ndarray,
+    angular_acceleration: np.ndarray,
+    gravity: bool = True,
+) -> np.ndarray:
+    """(n, 6) P_part: force (N) and moment about the CoM (N m) the four ball joints must apply to the part, world
+    frame (Newton-Euler of the part alone; the sliders' loads never reach it)."""
+    com_acceleration = np.atleast_2d(com_acceleration)
+    omega = np.atleast_2d(angular_velocity)
+    alpha = np.atleast_2d(angular_acceleration)
+    matrices = np.reshape(rotation_matrices, (-1, 3, 3))
+    inertia = matrices @ model.part_inertia @ matrices.transpose(0, 2, 1)
+    force = model.part_mass * com_acceleration
+    if gravity:
+        force = force - model.part_mass * model.gravity
+    moment = (inertia @ alpha[..., None])[..., 0] + np.cross(omega, (inertia @ omega[..., None])[..., 0])
+    return np.concatenate([force, moment], axis=1)
+
+
+def axis_forces(
     model: SystemModel,
     rotation_matrices: np.ndarray,
     com_acceleration: np.ndarray,
@@ -49,23 +73,13 @@ def generalized_wrench(
     axis_accelerations: np.ndarray,
     gravity: bool = True,
 ) -> np.ndarray:
-    """(n, 6) P of eq. 9: force (N) and moment about the CoM (N m) the 12 axes must supply, world frame."""
-    com_acceleration = np.atleast_2d(com_acceleration)
-    omega = np.atleast_2d(angular_velocity)
-    alpha = np.atleast_2d(angular_acceleration)
+    """(n, 12) axis drive forces F = W^+ P_part + L, N: the minimum-norm ball-joint forces for the part's wrench
+    plus each slider's own weight and inertia on its own axis (eq. 8). Distributing L through W^+ instead would
+    add a false internal force (I - W^+ W)(-L) whenever the slider masses differ."""
     matrices = np.reshape(rotation_matrices, (-1, 3, 3))
-    inertia = matrices @ model.part_inertia @ matrices.transpose(0, 2, 1)
-    arms = lever_arms(model, matrices)
-    loads = slider_loads(model, axis_accelerations, gravity)
-    force = model.part_mass * com_acceleration + loads.sum(axis=1)
-    if gravity:
-        force = force - model.part_mass * model.gravity
-    moment = (
-        (inertia @ alpha[..., None])[..., 0]
-        + np.cross(omega, (inertia @ omega[..., None])[..., 0])
-        + np.cross(arms, loads).sum(axis=1)
-    )
-    return np.concatenate([force, moment], axis=1)
+    wrench = part_wrench(model, matrices, com_acceleration, angular_velocity, angular_acceleration, gravity)
+    loads = slider_loads(model, axis_accelerations, gravity).reshape(-1, 12)
+    return min_norm_axis_forces(structure_matrix(model, matrices), wrench) + loads
 
 
 def min_norm_axis_forces(structure: np.ndarray, wrench: np.ndarray) -> np.ndarray:

@@ -1,8 +1,8 @@
 """A planned merge: consecutive rest-to-rest segments (align, dock), each a geodesic path with one time scaling.
 
 sample(t) gives everything downstream needs at times t (s, from the plan start), analytically: the part pose and
-twist, the 12 axis positions, velocities, accelerations and jerks (m, m/s, m/s^2, m/s^3) and the minimum-norm
-axis drive forces (N, eq. 8 with slider inertia and the z slider's weight).
+twist, the 12 axis positions, velocities, accelerations and jerks (m, m/s, m/s^2, m/s^3) and the axis drive
+forces (N): minimum-norm ball-joint forces plus each slider's own weight and inertia (dynamics.axis_forces).
 """
 
 from __future__ import annotations
@@ -12,11 +12,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .dynamics import generalized_wrench, min_norm_axis_forces, structure_matrix
+from .dynamics import axis_forces
 from .geodesic_path import GeodesicPath
 from .pose import Pose
 from .system_model import SystemModel
 from .time_scaling import QuinticScaling, SCurveScaling
+
+
+MIN_POINT_SPACING = 1e-3  # s
 
 
 @dataclass(frozen=True)
@@ -100,7 +103,7 @@ class Plan:
             qd[mask] = d.first * sd[:, None]
             qdd[mask] = d.first * sdd[:, None] + d.second * (sd**2)[:, None]
             qddd[mask] = d.first * sddd[:, None] + 3.0 * d.second * (sd * sdd)[:, None] + d.third * (sd**3)[:, None]
-            wrench = generalized_wrench(
+            force[mask] = axis_forces(
                 self.model,
                 rotations,
                 np.outer(sdd, path.translation),
@@ -108,7 +111,6 @@ class Plan:
                 direction * sdd[:, None],
                 qdd[mask],
             )
-            force[mask] = min_norm_axis_forces(structure_matrix(self.model, rotations), wrench)
         return PlanSamples(
             time=times,
             segment=index,
@@ -125,10 +127,15 @@ class Plan:
 
     def knot_times(self, point_period: float) -> np.ndarray:
         """Trajectory point times (s): every segment's ends and jerk switches, and between them at most point_period
-        apart, so that a driver's quintic interpolation never spans a jerk switch."""
+        apart, so that a driver's quintic interpolation never spans a jerk switch (a switch closer than
+        MIN_POINT_SPACING to another point is left inside its piece: a shorter piece would amplify rounding)."""
         pieces = []
         for segment in self.segments:
-            bounds = np.concatenate([[0.0], segment.scaling.switch_times, [segment.duration]])
+            bounds = [0.0]
+            for switch in segment.scaling.switch_times:
+                if switch - bounds[-1] >= MIN_POINT_SPACING and segment.duration - switch >= MIN_POINT_SPACING:
+                    bounds.append(float(switch))
+            bounds.append(segment.duration)
             for low, high in zip(bounds[:-1], bounds[1:], strict=True):
                 count = int(np.ceil((high - low) / point_period)) + 1
                 pieces.append(segment.start_time + np.linspace(low, high, count))

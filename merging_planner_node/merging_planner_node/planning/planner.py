@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .dynamics import generalized_wrench, min_norm_axis_forces, structure_matrix
+from .dynamics import axis_forces
 from .errors import ErrorCode, PlanningError
 from .geodesic_path import GeodesicPath
 from .plan import Plan, PlanSegment
@@ -25,6 +25,9 @@ from .verification import POINT_PERIOD, VerificationReport, verify_plan
 PROFILES = ("quintic", "time_optimal")
 QUINTIC_GRID = 4001  # tau samples for the closed-form quintic duration
 QUINTIC_MARGIN = 1e-6  # relative, covers the peaks between grid samples
+# relative: the S-curve keeps this far inside v, a and jerk limits, which covers the drivers' interpolation of the
+# trajectory points (its jerk departs from the plan's by ~1e-9 relative on a rotating path)
+S_CURVE_MARGIN = 1e-6
 ZERO_MOTION = 1e-9  # m and rad
 
 
@@ -59,17 +62,15 @@ class ForceTerms:
 
 def force_terms(model: SystemModel, path: GeodesicPath, s: np.ndarray) -> ForceTerms:
     rotations = path.rotation_matrices(s)
-    structure = structure_matrix(model, rotations)
     d = path.axis_derivatives(s, rotations)
     direction = path.angular_velocity_direction(rotations)
     zeros = np.zeros_like(direction)
     n = len(s)
-    static = generalized_wrench(model, rotations, zeros, zeros, zeros, np.zeros((n, 12)))
-    accel = generalized_wrench(
-        model, rotations, np.tile(path.translation, (n, 1)), zeros, direction, d.first, gravity=False
+    return ForceTerms(
+        static=axis_forces(model, rotations, zeros, zeros, zeros, np.zeros((n, 12))),
+        accel=axis_forces(model, rotations, np.tile(path.translation, (n, 1)), zeros, direction, d.first, gravity=False),
+        velocity=axis_forces(model, rotations, zeros, direction, zeros, d.second, gravity=False),
     )
-    velocity = generalized_wrench(model, rotations, zeros, direction, zeros, d.second, gravity=False)
-    return ForceTerms(*(min_norm_axis_forces(structure, w) for w in (static, accel, velocity)))
 
 
 def _check_static_forces(model: SystemModel, static: np.ndarray, limits: np.ndarray) -> None:
@@ -100,7 +101,8 @@ def _check_stroke(model: SystemModel, path: GeodesicPath, samples: int = 257) ->
 def time_optimal_scaling(model: SystemModel, path: GeodesicPath, velocity_cap: float = math.inf) -> SCurveScaling:
     """The S-curve of s with the largest constant (s_dot, s_ddot, s_dddot) bounds that keep every axis within its
     v, a, jerk and force limits at every s (conservative in the curvature terms, which are ~1e-3 of the total)."""
-    v, a, j, f = (model.axis_limit(name) for name in ("v_max", "a_max", "j_max", "f_max"))
+    v, a, j = (model.axis_limit(name) * (1.0 - S_CURVE_MARGIN) for name in ("v_max", "a_max", "j_max"))
+    f = model.axis_limit("f_max")
     d1, d2, d3 = path.derivative_bounds()
     terms = force_terms(model, path, np.linspace(0.0, 1.0, 129))
     _check_static_forces(model, terms.static, f)

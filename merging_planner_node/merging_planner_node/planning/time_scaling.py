@@ -10,6 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# s: a constant-acceleration phase shorter than this is removed by lowering the jerk (by < MIN_PHASE a / v
+# relative), so that no phase is too short for the drivers' interpolation between trajectory points
+MIN_PHASE = 1e-3
+
 
 @dataclass(frozen=True)
 class QuinticScaling:
@@ -60,19 +64,24 @@ class SCurveScaling:
 
     def __post_init__(self):
         v, a, j = self.v_max, self.a_max, self.j_max
-        if v * j < a * a:
+        if v * j < a * a:  # the acceleration limit is not reached on the way to v
             a = math.sqrt(v * j)
+        elif v / a - a / j < MIN_PHASE:  # too short a constant-acceleration phase: a slightly lower jerk removes it
+            j = a * a / v
         accel_time = v / a + a / j
         if v * accel_time < 1.0:
             peak_velocity, peak_acceleration = v, a
         else:
             # The velocity limit is not reached: the peak velocity solves v T_acc(v) = 1.
-            a = self.a_max
+            a, j = self.a_max, self.j_max
             peak_velocity = 0.5 * a * (-a / j + math.sqrt((a / j) ** 2 + 4.0 / a))
             peak_acceleration = a
             if peak_velocity * j < a * a:
                 peak_velocity = (j / 4.0) ** (1.0 / 3.0)
                 peak_acceleration = math.sqrt(peak_velocity * j)
+            elif peak_velocity / a - a / j < MIN_PHASE:  # as above: the pure-jerk profile that just reaches a
+                j = math.sqrt(2.0 * a**3)
+                peak_velocity = a * a / j
         jerk_time = peak_acceleration / j
         constant_acceleration_time = peak_velocity / peak_acceleration - jerk_time
         accel_time = 2.0 * jerk_time + constant_acceleration_time
