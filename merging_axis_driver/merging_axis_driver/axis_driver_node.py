@@ -3,8 +3,11 @@ joint_trajectory_controller semantics, streams setpoints to a backend at loop_ra
 
 from __future__ import annotations
 
+import collections
+
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
+from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
@@ -19,15 +22,12 @@ from merging_planner_node.watchdog_clock import WatchdogClock
 
 from .backend import SimServoBackend
 from .faults import LAG_FACTOR, parse_fault
-from .joint_trajectory import AxisState, RejectedTrajectoryError, accept_trajectory
-from .path_stop import PathStop
+from .joint_trajectory import AxisState, RejectedTrajectoryError
+from .messages import accept_message, seconds, stop_command
+from .path_stop import STOP_LEAD, StopCommand, StoppingClock, StopRamp, design_stop, trajectory_sampler
 from .supervision import SupervisionLimits, detect_fault
 
 MAX_LOOP_GAP = 0.25  # s: a longer stall of this process is not caught up by the simulated servo
-
-
-def _seconds(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 def _point(state: AxisState) -> JointTrajectoryPoint:
@@ -49,7 +49,6 @@ class AxisDriverNode(Node):
         # s of silence of a peer's status or of the force feed, counted on this driver's own running time
         self.declare_parameter("heartbeat_timeout", 0.05)
         self.declare_parameter("internal_force_alarm", 1000.0)  # N of axis force beyond the planned one
-        self.declare_parameter("stop_duration", 0.05)  # s from full speed to standstill in a coordinated stop
         self.declare_parameter("fault", "")  # simulation only: stall|lag:<x|y|z>@<s after the trajectory start>
         self.positioner = self.get_parameter("positioner").value
         model = load_model(self.get_parameter("system_file").value)
@@ -61,7 +60,9 @@ class AxisDriverNode(Node):
         self.stroke = (np.array([a.stroke_min for a in axes]), np.array([a.stroke_max for a in axes]))
         self.joint_names = [f"{self.positioner}_{axis}" for axis in "xyz"]
         self.period = 1.0 / float(self.get_parameter("loop_rate").value)
-        self.stop_duration = float(self.get_parameter("stop_duration").value)
+        # e-stop limits of all 12 axes, in model.joint_names order: a coordinated stop keeps every axis within them
+        self.a_stop, self.j_stop = model.axis_limit("a_stop"), model.axis_limit("j_stop")
+        self.positioner_names = names
         self.limits = SupervisionLimits(
             path_tolerance=float(self.get_parameter("path_tolerance").value),
             heartbeat_timeout=float(self.get_parameter("heartbeat_timeout").value),
@@ -74,7 +75,9 @@ class AxisDriverNode(Node):
             bandwidth=float(self.get_parameter("servo_bandwidth").value),
         )
         self.trajectory = None
-        self.path_stop = None
+        self.peer_trajectories = {}  # positioner -> its accepted JointTrajectory, for designing stops of all 12 axes
+        self.clock = StoppingClock()
+        self.heard_stops = collections.deque()  # StopCommands heard, not yet adopted (executor thread appends)
         self.fault_injected = False
         self.hold_position = self.backend.read().position
         self.ball_joint_force = np.zeros(3)
@@ -94,9 +97,16 @@ class AxisDriverNode(Node):
         self.create_subscription(JointTrajectoryMsg, "joint_trajectory", self._on_trajectory, 10)
         self.create_subscription(WrenchStamped, "ball_joint_wrench", self._on_ball_joint_wrench, 10)
         self.create_subscription(PathStopMsg, PATH_STOP_TOPIC, self._on_path_stop, 10)
-        for peer in names:
+        for peer, positioner in zip(names, model.positioners, strict=True):
             if peer != self.positioner:
                 self.create_subscription(DriverStatus, f"/{peer}/driver_status", self._on_peer_status, 10)
+                stroke = (
+                    np.array([a.stroke_min for a in positioner.axes]),
+                    np.array([a.stroke_max for a in positioner.axes]),
+                )
+                self.create_subscription(
+                    JointTrajectoryMsg, f"/{peer}/joint_trajectory", self._peer_trajectory_callback(peer, stroke), 10
+                )
         self.loop = PeriodicLoop(
             self, self.period, self._control_step, int(self.get_parameter("realtime_priority").value)
         )
@@ -106,62 +116,91 @@ class AxisDriverNode(Node):
     def _on_ball_joint_wrench(self, msg: WrenchStamped) -> None:
         force = msg.wrench.force
         self.ball_joint_force = np.array([force.x, force.y, force.z])
-        self.force_feed_time = _seconds(msg.header.stamp)
+        self.force_feed_time = seconds(msg.header.stamp)
 
     def _on_peer_status(self, msg: DriverStatus) -> None:
-        self.peer_heartbeats[msg.positioner] = _seconds(msg.header.stamp)
+        self.peer_heartbeats[msg.positioner] = seconds(msg.header.stamp)
 
     def _on_path_stop(self, msg: PathStopMsg) -> None:
-        if self.trajectory is not None and self.path_stop is None:
-            self._begin_stop(PathStop(_seconds(msg.header.stamp), msg.stop_duration, f"{msg.origin}: {msg.reason}"))
+        self.heard_stops.append(stop_command(msg))
 
-    def _begin_stop(self, stop: PathStop) -> None:
-        self.path_stop = stop
-        self.status = (DriverStatus.STOPPING, f"coordinated stop: {stop.reason}")
-        self.get_logger().warning(f"coordinated stop: {stop.reason}")
+    def _accept(self, msg: JointTrajectoryMsg, joint_names: list[str], stroke, state: AxisState):
+        return accept_message(msg, joint_names, stroke, self.get_clock().now().nanoseconds * 1e-9, state)
+
+    def _peer_trajectory_callback(self, peer: str, stroke):
+        joints = [f"{peer}_{axis}" for axis in "xyz"]
+
+        def on_peer_trajectory(msg: JointTrajectoryMsg) -> None:
+            rest = AxisState(np.zeros(3), np.zeros(3), np.zeros(3))
+            try:
+                self.peer_trajectories[peer] = self._accept(msg, joints, stroke, rest)
+            except RejectedTrajectoryError:
+                self.peer_trajectories.pop(peer, None)  # its own driver rejects it too; stops use the others
+
+        return on_peer_trajectory
 
     def _on_trajectory(self, msg: JointTrajectoryMsg) -> None:
         try:
-            trajectory = accept_trajectory(
-                list(msg.joint_names),
-                self.joint_names,
-                _seconds(msg.header.stamp),
-                [_seconds(p.time_from_start) for p in msg.points],
-                [list(p.positions) for p in msg.points],
-                [list(p.velocities) for p in msg.points],
-                [list(p.accelerations) for p in msg.points],
-                self.get_clock().now().nanoseconds * 1e-9,
-                self.backend.read(),
-                self.stroke,
-                [list(p.effort) for p in msg.points],
-            )
+            trajectory = self._accept(msg, self.joint_names, self.stroke, self.backend.read())
         except RejectedTrajectoryError as error:
             self.get_logger().error(f"trajectory rejected: {error}")
             self.status = (self.status[0], f"trajectory rejected: {error}")
             return
-        self.path_stop = None
+        self.clock = StoppingClock()
         self.trajectory = trajectory
         self.status = (DriverStatus.FOLLOWING, f"trajectory of {trajectory.times[-1]:.3f} s accepted")
 
+    def _stop_sampler(self, trajectory):
+        """The velocity, acceleration and jerk of every axis whose trajectory shares this one's start, on the
+        trajectory clock, and their e-stop limits: what design_stop needs."""
+        held = {self.positioner: trajectory}
+        held.update(
+            {name: peer for name, peer in self.peer_trajectories.items() if peer.start_time == trajectory.start_time}
+        )
+        names = [name for name in self.positioner_names if name in held]
+        columns = np.concatenate([3 * self.positioner_names.index(name) + np.arange(3) for name in names])
+        sample = trajectory_sampler([held[name] for name in names])
+        return sample, self.a_stop[columns], self.j_stop[columns]
+
+    def _follow_stops(self, now: float, clock_now) -> None:
+        """Adopt what was heard since the last step; a request becomes a stop this driver designs and announces."""
+        heard = [self.heard_stops.popleft() for _ in range(len(self.heard_stops))]
+        if self.trajectory is None:
+            return
+        for command in heard:
+            if command.ramp is None:
+                self._request_stop(now, clock_now, f"{command.origin}: {command.reason}")
+            elif self.clock.adopt(command, now):
+                self._report_stop(command)
+
+    def _report_stop(self, command: StopCommand) -> None:
+        reason = f"{command.origin}: {command.reason}"
+        self.status = (DriverStatus.STOPPING, f"coordinated stop: {reason}")
+        self.get_logger().warning(
+            f"coordinated stop ({command.ramp.duration * 1e3:.0f} ms from {command.ramp.start:.3f} s): {reason}"
+        )
+
     def _reference(self, now: float) -> AxisState:
-        trajectory, stop = self.trajectory, self.path_stop
+        trajectory = self.trajectory
         if trajectory is None:
             return AxisState(self.hold_position, np.zeros(3), np.zeros(3))
         if self.fault is not None and not self.fault_injected and now - trajectory.start_time >= self.fault.time:
             self.backend.inject(self.fault.kind, self.fault.axis, LAG_FACTOR)
             self.fault_injected = True
             self.get_logger().warning(f"simulated fault injected: {self.fault}")
-        if stop is not None:
-            reference = stop.sample(trajectory, now)
-            if stop.stopped(now):
-                self.trajectory = None
-                self.status = (DriverStatus.HOLDING, f"stopped on the path: {stop.reason}")
-                reference = AxisState(reference.position, np.zeros(3), np.zeros(3))
-        else:
-            reference = trajectory.sample(now)
-            if now >= trajectory.end_time:
-                self.trajectory = None
-                self.status = (DriverStatus.IDLE, "trajectory finished")
+        tau, rate, rate_change = self.clock.state(now)
+        state = trajectory.sample(tau)
+        reference = AxisState(
+            state.position, state.velocity * rate, state.acceleration * rate**2 + state.velocity * rate_change
+        )
+        if self.clock.stopped(now):
+            self.trajectory = None
+            command = self.clock.command
+            self.status = (DriverStatus.HOLDING, f"stopped on the path: {command.origin}: {command.reason}")
+            reference = AxisState(reference.position, np.zeros(3), np.zeros(3))
+        elif tau >= trajectory.end_time:
+            self.trajectory = None
+            self.status = (DriverStatus.IDLE, "trajectory finished")
         self.hold_position = reference.position
         return reference
 
@@ -169,6 +208,7 @@ class AxisDriverNode(Node):
         clock_now = self.get_clock().now()
         now = clock_now.nanoseconds * 1e-9
         self.watchdog_clock.tick(now)
+        self._follow_stops(now, clock_now)
         reference = self._reference(now)
         # The simulated servo advances by the real elapsed time, so that it keeps pace with the wall clock.
         elapsed = self.period if self.last_loop_time is None else min(max(now - self.last_loop_time, 0.0), MAX_LOOP_GAP)
@@ -184,7 +224,7 @@ class AxisDriverNode(Node):
         self.longest_silence = max([*peer_silence.values(), feed_silence or 0.0])
         trajectory = self.trajectory
         # Supervision guards the motion: it is armed from the trajectory's common start, before which all axes hold.
-        if trajectory is not None and self.path_stop is None and now >= trajectory.start_time:
+        if trajectory is not None and self.clock.command is None and now >= trajectory.start_time:
             reason = detect_fault(
                 self.limits,
                 self.joint_names,
@@ -195,14 +235,27 @@ class AxisDriverNode(Node):
                 trajectory.planned_effort(now),
             )
             if reason is not None:
-                self._request_stop(clock_now, reason)
+                self._request_stop(now, clock_now, reason)
         self._publish(clock_now.to_msg(), now, reference, measured, axis_force)
 
-    def _request_stop(self, clock_now, reason: str) -> None:
-        msg = PathStopMsg(origin=self.get_fully_qualified_name(), reason=reason, stop_duration=self.stop_duration)
-        msg.header.stamp = clock_now.to_msg()
+    def _request_stop(self, now: float, clock_now, reason: str) -> None:
+        """Design the shortest stop within every known axis' e-stop limits, STOP_LEAD from now; announce, follow."""
+        if self.clock.command is not None:
+            return
+        sample, a_stop, j_stop = self._stop_sampler(self.trajectory)
+        ramp = design_stop(now + STOP_LEAD, sample, a_stop, j_stop)
+        msg = PathStopMsg(
+            origin=self.get_fully_qualified_name(),
+            reason=reason,
+            stop_duration=ramp.duration,
+            path_deceleration=ramp.deceleration,
+            path_jerk=ramp.jerk,
+        )
+        msg.header.stamp = (clock_now + Duration(nanoseconds=round(STOP_LEAD * 1e9))).to_msg()
         self.stop_publisher.publish(msg)
-        self._begin_stop(PathStop(clock_now.nanoseconds * 1e-9, self.stop_duration, f"{msg.origin}: {reason}"))
+        command = StopCommand(StopRamp(seconds(msg.header.stamp), ramp.deceleration, ramp.jerk), msg.origin, reason)
+        if self.clock.adopt(command, now):
+            self._report_stop(command)
 
     def _publish(self, stamp, now: float, reference: AxisState, measured: AxisState, axis_force: np.ndarray) -> None:
         state = JointState(
@@ -213,8 +266,7 @@ class AxisDriverNode(Node):
         )
         state.header.stamp = stamp
         self.joint_state_publisher.publish(state)
-        stop = self.path_stop
-        rate = stop.clock(now)[1] if stop is not None and self.trajectory is not None else 1.0
+        rate = self.clock.state(now)[1] if self.trajectory is not None else 1.0
         controller = JointTrajectoryControllerState(joint_names=self.joint_names, speed_scaling_factor=rate)
         controller.header.stamp = stamp
         controller.reference = _point(reference)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from merging_planner_node.planning.trajectory_interpolation import quintic_hermite as interpolate
+from merging_planner_node.planning.trajectory_interpolation import sample_points
 
 VELOCITY_EPSILON = 1e-12  # m/s, "zero" final velocity
 
@@ -66,6 +67,11 @@ class JointTrajectory:
         return quintic_hermite(
             self._point(k - 1), self._point(k), self.times[k] - self.times[k - 1], t - self.times[k - 1]
         )
+
+    def kinematics(self, clock: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(position, velocity, acceleration, jerk), each (n, 3), at trajectory clock values clock (n,) s; held
+        at the first point before the start and at the last after the end."""
+        return sample_points(self.times, self.positions, self.velocities, self.accelerations, clock - self.start_time)
 
     def planned_effort(self, now: float) -> np.ndarray | None:
         """(3,) planned axis forces at now (N), or None when the trajectory carries none."""

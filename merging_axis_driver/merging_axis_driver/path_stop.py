@@ -1,42 +1,257 @@
-"""Path-consistent stop: every driver slows its trajectory clock with the same smooth time scaling from the same
-start instant, so all 12 axes decelerate along the planned rigid-body path and stop together. ROS-free, SI units.
+"""Coordinated path-consistent stop within the e-stop limits, ROS-free, SI units, times in s of the common clock.
 
-kappa(u) = 1 - 3u^2 + 2u^3 (u = (t - start) / duration) is the clock rate; the clock advances by duration / 2
-during the stop and the axes stand still at start + duration.
+Every driver slows its trajectory clock tau (rate kappa = dtau/dt, 1 while following) to standstill along the
+planned rigid-body path, so each axis q(tau) sees v = q' kappa, a = q'' kappa^2 + q' kappa_dot and
+j = q''' kappa^3 + 3 q'' kappa kappa_dot + q' kappa_ddot (q', q'', q''' the trajectory's own v, a, jerk).
+
+- StopRamp: the common ramp, kappa from 1 to 0 with |kappa_dot| <= deceleration, |kappa_ddot| <= jerk.
+- design_stop: the shortest such ramp that keeps every known axis within a_stop and j_stop, from the trajectories.
+- join_ramp: a driver that hears a stop after its ramp began (or is already on another ramp) joins it from its own
+  clock state and reaches the same standstill point on the path, without a jump.
+- StoppingClock: one driver's trajectory clock; of all the stops it hears, the earliest standstill wins, so drivers
+  that detect faults independently still stand still at one point of the path.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
-from .joint_trajectory import AxisState, JointTrajectory
+import numpy as np
+import ruckig
+
+from merging_planner_node.planning.time_scaling import JerkPhases
+from merging_planner_node.planning.trajectory_interpolation import sample_points
+
+# s from the detection to the start of the ramp: longer than designing it (<= ~20 ms here) and delivering it, so
+# every peer hears the stop before its ramp begins; a driver late by d must brake ~d / (duration / 2) harder
+STOP_LEAD = 0.03
+# relative: a designed ramp stays this far inside a_stop and j_stop, room for drivers that join it a little late
+DESIGN_MARGIN = 1e-3
+JOIN_SCALES = (1.0 / (1.0 - DESIGN_MARGIN)) * 1.02 ** np.arange(
+    0, 240
+)  # a join's limits over the ramp's, tried in turn
+DESIGN_RATE = 1000.0  # Hz at which a candidate ramp is checked against every axis' e-stop limits
+DESIGN_SAMPLES = 100  # at least this many samples per candidate ramp (a slow path stops within milliseconds)
+BOUNDARY_SIDE = 1e-9  # s: the peaks sit where kappa_ddot jumps; both sides are checked
+RESTING_SPEED = 1e-9  # m/s: an axis slower than this sets no bound on the ramp
+RESTING_RAMP = (1e3, 1e6)  # 1/s, 1/s^2: the ramp when nothing moves (it is over within ~0.1 ms)
+
+
+class ClockRamp:
+    """The trajectory clock from (tau0, kappa0, kappa_dot0) at start to standstill: tau - tau0 follows phases of
+    constant kappa_ddot; before start the clock runs at rate 1."""
+
+    def __init__(self, start: float, tau0: float, phases: JerkPhases):
+        self.start, self.tau0, self._phases = start, tau0, phases
+
+    @property
+    def duration(self) -> float:
+        """s from the start to standstill."""
+        return self._phases.duration
+
+    @property
+    def end_time(self) -> float:
+        return self.start + self.duration
+
+    @property
+    def standstill(self) -> float:
+        """The trajectory clock value (s) at which the axes stand still."""
+        return self.tau0 + float(self._phases.states[-1, 0])
+
+    @property
+    def phase_starts(self) -> np.ndarray:
+        """s from the start at which kappa_ddot jumps."""
+        return self._phases.starts
+
+    def clock(self, t):
+        """(tau, kappa, kappa_dot, kappa_ddot) at t (scalar or array, s)."""
+        t = np.asarray(t, dtype=float)
+        elapsed, rate, rate_change, rate_jerk = self._phases.evaluate(t - self.start)
+        before = t < self.start
+        tau = np.where(before, t, self.tau0 + elapsed)
+        return tau, np.where(before, 1.0, rate), np.where(before, 0.0, rate_change), np.where(before, 0.0, rate_jerk)
+
+
+class StopRamp(ClockRamp):
+    """The common ramp: kappa from 1 to 0 in three phases of constant kappa_ddot (-jerk, 0, +jerk) from start,
+    |kappa_dot| <= deceleration (1/s), |kappa_ddot| <= jerk (1/s^2)."""
+
+    def __init__(self, start: float, deceleration: float, jerk: float):
+        self.deceleration, self.jerk = deceleration, jerk
+        jerk_time = min(deceleration / jerk, math.sqrt(1.0 / jerk))
+        constant_time = max(0.0, (1.0 - jerk * jerk_time**2) / (jerk * jerk_time))
+        durations = np.array([jerk_time, constant_time, jerk_time])
+        super().__init__(start, start, JerkPhases((0.0, 1.0, 0.0), durations, np.array([-jerk, 0.0, jerk])))
+
+
+def ruckig_ramp(t0: float, state: tuple[float, float, float], tau_end: float, limits: tuple[float, float]):
+    """The time-optimal ClockRamp from the clock state at t0 to standstill at tau_end, never backwards, within
+    limits (|kappa_dot|, |kappa_ddot|) (ruckig, one degree of freedom, positions relative to tau0); RuckigError
+    when tau_end cannot be reached so."""
+    tau0, kappa0, kappa_dot0 = state
+    parameters = ruckig.InputParameter(1)
+    parameters.current_position, parameters.current_velocity = [0.0], [kappa0]
+    parameters.current_acceleration = [kappa_dot0]
+    parameters.target_position, parameters.target_velocity, parameters.target_acceleration = (
+        [tau_end - tau0],
+        [0.0],
+        [0.0],
+    )
+    parameters.max_velocity, parameters.min_velocity = [max(kappa0, 1.0)], [0.0]
+    parameters.max_acceleration, parameters.max_jerk = [limits[0]], [limits[1]]
+    trajectory = ruckig.Trajectory(1)
+    ruckig.Ruckig(1).calculate(parameters, trajectory)
+    profile = trajectory.profiles[0][0]
+    durations, jerks = list(profile.t), list(profile.j)
+    if profile.brake.duration > 0.0:
+        durations, jerks = list(profile.brake.t) + durations, list(profile.brake.j) + jerks
+    return ClockRamp(t0, tau0, JerkPhases((0.0, kappa0, kappa_dot0), np.array(durations), np.array(jerks)))
+
+
+def join_ramp(t0: float, state: tuple[float, float, float], ramp: StopRamp) -> ClockRamp:
+    """A driver that is late for ramp (or on another ramp) joins it from its clock state at t0 and stands still
+    where it does: the gentlest such ramp, its limits scaled up from ramp's until the standstill is reachable
+    (a late driver must brake harder to stop at the same point; DESIGN_MARGIN absorbs a few ms of lateness)."""
+    tau_end = max(ramp.standstill, state[0])
+    for scale in JOIN_SCALES:
+        try:
+            return ruckig_ramp(t0, state, tau_end, (ramp.deceleration * scale, ramp.jerk * scale))
+        except ruckig.RuckigError:
+            continue
+    return StopRamp(t0, *RESTING_RAMP)
+
+
+FIELDS = ("positions", "velocities", "accelerations")
+# sample(tau (n,)) -> (velocity, acceleration, jerk), each (n, k): the trajectories of every known axis
+TrajectorySampler = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+def trajectory_sampler(trajectories: list) -> TrajectorySampler:
+    """The TrajectorySampler of joint_trajectory.JointTrajectory objects (their axes side by side); one batched
+    interpolation when they share their point times (the planner's four trajectories do)."""
+    first = trajectories[0]
+    if all(np.array_equal(t.times, first.times) and t.start_time == first.start_time for t in trajectories):
+        times, start = first.times, first.start_time
+        stacked = [np.concatenate([getattr(t, name) for t in trajectories], axis=1) for name in FIELDS]
+
+        def sample(clock: np.ndarray):
+            return sample_points(times, *stacked, clock - start)[1:]
+
+        return sample
+
+    def sample_each(clock: np.ndarray):
+        states = [t.kinematics(clock) for t in trajectories]
+        return tuple(np.concatenate([state[k] for state in states], axis=1) for k in (1, 2, 3))
+
+    return sample_each
+
+
+def ramp_peaks(ramp: StopRamp, sample: TrajectorySampler, rate: float = DESIGN_RATE) -> tuple[np.ndarray, np.ndarray]:
+    """(k,) peak |a| and |jerk| of every axis over the ramp, from the trajectories' own v, a, jerk."""
+    grid = np.linspace(0.0, ramp.duration, max(DESIGN_SAMPLES, int(np.ceil(ramp.duration * rate))) + 1)
+    boundaries = np.concatenate([ramp.phase_starts - BOUNDARY_SIDE, ramp.phase_starts + BOUNDARY_SIDE])
+    t = ramp.start + np.union1d(grid, np.clip(boundaries, 0.0, ramp.duration))  # both sides of every jump
+    tau, kappa, kappa_dot, kappa_ddot = ramp.clock(t)
+    velocity, acceleration, jerk = sample(tau)
+    k, kd, kdd = kappa[:, None], kappa_dot[:, None], kappa_ddot[:, None]
+    axis_acceleration = acceleration * k**2 + velocity * kd
+    axis_jerk = jerk * k**3 + 3.0 * acceleration * k * kd + velocity * kdd
+    return np.abs(axis_acceleration).max(axis=0), np.abs(axis_jerk).max(axis=0)
+
+
+def design_stop(start: float, sample: TrajectorySampler, a_stop: np.ndarray, j_stop: np.ndarray) -> StopRamp:
+    """The shortest StopRamp from start whose every axis stays within (1 - DESIGN_MARGIN) a_stop and j_stop (k,):
+    the bounds a_stop / |v| and j_stop / |v| of the fastest axis at start, scaled by 1 - DESIGN_MARGIN (exact at
+    constant speed) or, where the trajectories' own accelerations along the ramp need it, by the largest smaller
+    factors that meet the limits (bisection, both together and then each alone)."""
+    speed = np.abs(sample(np.array([start]))[0][0])
+    moving = speed > RESTING_SPEED
+    if not moving.any():
+        return StopRamp(start, *RESTING_RAMP)
+    deceleration = float(np.min(a_stop[moving] / speed[moving]))
+    jerk = float(np.min(j_stop[moving] / speed[moving]))
+    a_bound, j_bound = a_stop * (1.0 - DESIGN_MARGIN), j_stop * (1.0 - DESIGN_MARGIN)
+
+    def feasible(scale_a: float, scale_j: float) -> bool:
+        peak_a, peak_j = ramp_peaks(StopRamp(start, deceleration * scale_a, jerk * scale_j), sample)
+        return bool(np.all(peak_a <= a_bound) and np.all(peak_j <= j_bound))
+
+    def largest(test, low: float, high: float) -> float:
+        """The largest feasible value in [low, high], low feasible (bisection to 0.3 % of high)."""
+        for _ in range(8):
+            middle = 0.5 * (low + high)
+            low, high = (middle, high) if test(middle) else (low, middle)
+        return low
+
+    top = 1.0 - DESIGN_MARGIN  # exact at constant speed: the fastest axis at its bounds
+    if feasible(top, top):
+        return StopRamp(start, deceleration * top, jerk * top)
+    both = top / 4.0
+    while not feasible(both, both):
+        both /= 4.0
+    both = largest(lambda scale: feasible(scale, scale), both, top)
+    # Where the trajectories' own accelerations bind one bound more than the other, raise the other alone.
+    scale_a = largest(lambda scale: feasible(scale, both), both, top)
+    scale_j = largest(lambda scale: feasible(scale_a, scale), both, top)
+    return StopRamp(start, deceleration * scale_a, jerk * scale_j)
+
+
+def minimum_stop_time(velocity: float, acceleration: float, a_stop: float, j_stop: float) -> float:
+    """s: the shortest jerk-limited stop of one axis from (velocity, acceleration) within a_stop and j_stop (a lower
+    bound for any stop of a path that contains this axis; ruckig's velocity interface)."""
+    parameters = ruckig.InputParameter(1)
+    parameters.control_interface = ruckig.ControlInterface.Velocity
+    parameters.current_position, parameters.current_velocity = [0.0], [velocity]
+    parameters.current_acceleration = [float(np.clip(acceleration, -a_stop, a_stop))]
+    parameters.target_velocity, parameters.target_acceleration = [0.0], [0.0]
+    parameters.max_velocity, parameters.max_acceleration, parameters.max_jerk = (
+        [abs(velocity) + 1.0],
+        [a_stop],
+        [j_stop],
+    )
+    trajectory = ruckig.Trajectory(1)
+    ruckig.Ruckig(1).calculate(parameters, trajectory)
+    return trajectory.duration
 
 
 @dataclass(frozen=True)
-class PathStop:
-    """start: s on the drivers' common clock; duration: s from full speed to standstill."""
+class StopCommand:
+    """A PathStop as heard: the common ramp, who asked and why. A request (no ramp) asks the drivers to design one."""
 
-    start: float
-    duration: float
-    reason: str = ""
+    ramp: StopRamp | None
+    origin: str
+    reason: str
 
-    def clock(self, t: float) -> tuple[float, float, float]:
-        """(trajectory time s, clock rate, clock acceleration 1/s) at time t."""
-        u = min(max((t - self.start) / self.duration, 0.0), 1.0)
-        elapsed = self.duration * (u - u**3 + u**4 / 2.0) if t > self.start else t - self.start
-        rate = 1.0 - 3.0 * u**2 + 2.0 * u**3 if t > self.start else 1.0
-        rate_change = -(6.0 * u - 6.0 * u**2) / self.duration if 0.0 < u < 1.0 else 0.0
-        return self.start + elapsed, rate, rate_change
+
+class StoppingClock:
+    """One driver's trajectory clock: real time until it adopts a stop, then the ramp to the earliest standstill of
+    all the stops it has heard (joining it from its own state when the ramp has already begun)."""
+
+    def __init__(self):
+        self.command: StopCommand | None = None
+        self.ramp: ClockRamp | None = None
+
+    def state(self, t: float) -> tuple[float, float, float]:
+        """(tau, kappa, kappa_dot) at t."""
+        if self.ramp is None:
+            return t, 1.0, 0.0
+        tau, kappa, kappa_dot, *_ = self.ramp.clock(t)
+        return float(tau), float(kappa), float(kappa_dot)
+
+    def adopt(self, command: StopCommand, now: float) -> bool:
+        """Follow command if its standstill is earlier than the current one's; True when adopted. now: the time of
+        the next reference this driver computes (its previous one was on the current clock)."""
+        if self.command is not None and command.ramp.standstill >= self.command.ramp.standstill:
+            return False
+        own_ramp_started = self.ramp is not None and now > self.ramp.start
+        if now <= command.ramp.start and not own_ramp_started:
+            self.ramp = command.ramp
+        else:
+            self.ramp = join_ramp(now, self.state(now), command.ramp)
+        self.command = command
+        return True
 
     def stopped(self, t: float) -> bool:
-        return t >= self.start + self.duration
-
-    def sample(self, trajectory: JointTrajectory, t: float) -> AxisState:
-        """The trajectory's state on the slowed clock: v = v_traj kappa, a = a_traj kappa^2 + v_traj kappa_dot."""
-        clock, rate, rate_change = self.clock(t)
-        state = trajectory.sample(clock)
-        return AxisState(
-            state.position,
-            state.velocity * rate,
-            state.acceleration * rate**2 + state.velocity * rate_change,
-        )
+        return self.ramp is not None and t >= self.ramp.end_time

@@ -1,66 +1,141 @@
 import numpy as np
 import pytest
+import ruckig
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from merging_axis_driver.faults import parse_fault
 from merging_axis_driver.joint_trajectory import AxisState, accept_trajectory
-from merging_axis_driver.path_stop import PathStop
+from merging_axis_driver.path_stop import (
+    DESIGN_MARGIN,
+    JOIN_SCALES,
+    StopCommand,
+    StoppingClock,
+    StopRamp,
+    design_stop,
+    join_ramp,
+    minimum_stop_time,
+    ramp_peaks,
+    ruckig_ramp,
+    trajectory_sampler,
+)
 from merging_axis_driver.supervision import SupervisionLimits, detect_fault
 from merging_planner_node.planning.planner import MergeSpec, plan_merge
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import default_model_path, load_model
 
 JOINTS = ["x", "y", "z"]
+START = 100.0  # s, the trajectories' common start on the test clock
 
 
 @pytest.fixture(scope="module")
 def trajectories():
-    """The four positioners' trajectories of a default-scenario plan, as the drivers hold them."""
+    """The four positioners' trajectories of a default-scenario plan, with the points the planner publishes."""
     model = load_model(default_model_path())
     initial = Pose.from_xyz_angles(np.array([20.0, -15.0, 10.0]) * 1e-3, np.radians([0.3, -0.2, 0.25]))
-    plan = plan_merge(model, MergeSpec(initial, Pose.identity())).plan
-    times = plan.sample_times(10.0)
-    samples = plan.sample(times)
+    verified = plan_merge(model, MergeSpec(initial, Pose.identity()))
+    points = verified.report.points
     result = []
     for i in range(4):
         c = slice(3 * i, 3 * i + 3)
-        rest = AxisState(samples.axis_position[0, c], np.zeros(3), np.zeros(3))
+        rest = AxisState(points.axis_position[0, c], np.zeros(3), np.zeros(3))
         stroke = (np.full(3, -1.0), np.full(3, 1.0))
         result.append(
             accept_trajectory(
-                JOINTS, JOINTS, 100.0, list(times), samples.axis_position[:, c].tolist(),
-                samples.axis_velocity[:, c].tolist(), samples.axis_acceleration[:, c].tolist(), 100.0, rest, stroke,
+                JOINTS, JOINTS, START, list(points.time), points.axis_position[:, c].tolist(),
+                points.axis_velocity[:, c].tolist(), points.axis_acceleration[:, c].tolist(), START, rest, stroke,
             )
         )  # fmt: skip
-    return model, plan, result
+    return model, verified.plan, result
 
 
-@settings(max_examples=25, deadline=None)
-@given(st.floats(0.5, 4.0), st.floats(0.03, 0.2))
-def test_stop_keeps_the_part_rigid_and_stands_still(trajectories, stop_after, duration):
+def sampler(held):
+    return trajectory_sampler(held)
+
+
+def reference(trajectory, ramp, t):
+    tau, kappa, kappa_dot, _ = ramp.clock(t)
+    state = trajectory.sample(float(tau))
+    return state.position, state.velocity * kappa, state.acceleration * kappa**2 + state.velocity * kappa_dot
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.floats(0.3, 7.5))
+def test_designed_stop_keeps_every_axis_within_the_e_stop_limits_and_the_part_rigid(trajectories, stop_after):
     model, _, held = trajectories
-    stop = PathStop(100.0 + stop_after, duration)
+    a_stop, j_stop = model.axis_limit("a_stop"), model.axis_limit("j_stop")
+    ramp = design_stop(START + stop_after, sampler(held), a_stop, j_stop)
+    peak_a, peak_j = ramp_peaks(ramp, sampler(held), rate=20000.0)
+    assert np.all(peak_a <= a_stop * (1 + 1e-6)) and np.all(peak_j <= j_stop * (1 + 1e-6))
     nominal = np.linalg.norm(model.ball_joints[:, None] - model.ball_joints[None], axis=-1)
-    for t in np.linspace(stop.start, stop.start + duration * 1.2, 40):
-        states = [stop.sample(trajectory, t) for trajectory in held]
-        joints = np.array([s.position for s in states]) + model.axis_bases
+    for t in np.linspace(ramp.start, ramp.end_time + 0.05, 30):
+        joints = np.array([reference(tr, ramp, t)[0] for tr in held]) + model.axis_bases
         distances = np.linalg.norm(joints[:, None] - joints[None], axis=-1)
-        assert np.abs(distances - nominal).max() < 1e-6  # quintic interpolation between 0.1 s points
-    final = [stop.sample(trajectory, stop.start + duration) for trajectory in held]
-    assert max(np.abs(s.velocity).max() for s in final) < 1e-12
-    assert stop.stopped(stop.start + duration)
+        assert np.abs(distances - nominal).max() < 1e-9
+    final = [reference(tr, ramp, ramp.end_time) for tr in held]
+    assert max(np.abs(v).max() for _, v, _ in final) < 1e-12
 
 
-def test_stop_is_continuous_in_velocity_and_bounded_in_deceleration(trajectories):
-    _, _, held = trajectories
-    trajectory, stop = held[2], PathStop(102.0, 0.08)
-    before = trajectory.sample(stop.start)
-    at = stop.sample(trajectory, stop.start + 1e-9)
-    np.testing.assert_allclose(at.velocity, before.velocity, atol=1e-9)
-    decelerations = [np.abs(stop.sample(trajectory, t).acceleration).max() for t in np.linspace(102.0, 102.08, 81)]
-    peak_velocity = np.abs(before.velocity).max()
-    assert max(decelerations) <= 1.5 * peak_velocity / 0.08 * 1.05 + 0.01
+@settings(max_examples=15, deadline=None)
+@given(st.floats(0.3, 7.5))
+def test_designed_stop_is_close_to_the_shortest_any_axis_allows(trajectories, stop_after):
+    """No stop can be shorter than the slowest single axis' own jerk-limited stop; the path-consistent one is within
+    a few percent of it (the margin, and where the trajectory accelerates, the bisection)."""
+    model, _, held = trajectories
+    a_stop, j_stop = model.axis_limit("a_stop"), model.axis_limit("j_stop")
+    start = START + stop_after
+    ramp = design_stop(start, sampler(held), a_stop, j_stop)
+    velocity, acceleration, _ = sampler(held)(np.array([start]))
+    shortest = max(
+        minimum_stop_time(v, a, sa, sj)
+        for v, a, sa, sj in zip(velocity[0], acceleration[0], a_stop, j_stop, strict=True)
+    )
+    assert shortest <= ramp.duration * (1 + 1e-6)
+    # At constant speed the ramp is the shortest; where the trajectory itself accelerates or brakes, a ramp of
+    # constant shape is up to ~30 % longer than that bound (a time-optimal ramp along the path would close it).
+    cruising = np.abs(acceleration[0]).max() < 1e-9
+    assert ramp.duration <= (1.0 + 2 * DESIGN_MARGIN if cruising else 1.3) * shortest + 0.003  # at rest: ~2 ms
+
+
+def test_ramp_is_continuous_and_ends_at_its_standstill():
+    ramp = StopRamp(10.0, 5.0, 100.0)
+    t = np.linspace(9.9, ramp.end_time + 0.1, 20001)
+    tau, kappa, kappa_dot, kappa_ddot = ramp.clock(t)
+    assert kappa[0] == 1.0 and kappa[-1] == pytest.approx(0.0, abs=1e-12)
+    assert np.abs(np.diff(kappa)).max() < 5.0 * (t[1] - t[0]) * 1.001
+    assert np.abs(kappa_dot).max() <= 5.0 * (1 + 1e-12) and np.abs(kappa_ddot).max() <= 100.0
+    np.testing.assert_allclose(tau[-1], ramp.standstill, atol=1e-12)
+    np.testing.assert_allclose(np.gradient(tau, t), kappa, atol=1e-3)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(0.0, 0.05), st.floats(1.0, 20.0), st.floats(20.0, 500.0))
+def test_a_late_driver_joins_without_a_jump_and_stands_still_at_the_same_point(lateness, deceleration, jerk):
+    ramp = StopRamp(10.0, deceleration, jerk)
+    now = ramp.start + lateness
+    joined = join_ramp(now, (now, 1.0, 0.0), ramp)
+    tau, kappa, kappa_dot, _ = joined.clock(np.array([now, joined.end_time]))
+    assert tau[0] == pytest.approx(now, abs=1e-12) and kappa[0] == pytest.approx(1.0, abs=1e-12)
+    assert kappa_dot[0] == pytest.approx(0.0, abs=1e-9)
+    assert tau[1] == pytest.approx(ramp.standstill, abs=1e-9) and kappa[1] == pytest.approx(0.0, abs=1e-9)
+    t = np.linspace(now, joined.end_time, 2001)
+    assert np.all(joined.clock(t)[1] >= -1e-12)  # never backwards along the path
+    # the gentlest join of the ladder: 2 % softer limits cannot reach the standstill without going backwards
+    scale = np.abs(joined.clock(t)[2]).max() / deceleration
+    if scale > JOIN_SCALES[0] * 1.02:
+        softer = (deceleration * scale / 1.02, jerk * scale / 1.02)
+        with pytest.raises(ruckig.RuckigError):
+            ruckig_ramp(now, (now, 1.0, 0.0), ramp.standstill, softer)
+
+
+def test_the_earliest_standstill_wins_whoever_heard_it_first():
+    early, late = StopRamp(10.0, 5.0, 100.0), StopRamp(10.004, 5.0, 100.0)
+    first, second = StoppingClock(), StoppingClock()
+    assert first.adopt(StopCommand(early, "a", "x"), 9.995) and not first.adopt(StopCommand(late, "b", "y"), 9.999)
+    assert second.adopt(StopCommand(late, "b", "y"), 9.995) and second.adopt(StopCommand(early, "a", "x"), 10.002)
+    for clock in (first, second):
+        assert clock.state(11.0)[0] == pytest.approx(early.standstill, abs=1e-9)
+        assert clock.stopped(11.0) and clock.command.origin == "a"
 
 
 LIMITS = SupervisionLimits(path_tolerance=2e-4, heartbeat_timeout=0.05, force_limits=np.array([5e3, 5e3, 3e4]))

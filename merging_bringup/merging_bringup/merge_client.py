@@ -66,7 +66,7 @@ class MergeClient:
         return None if msg is None else pose_from_msg(msg.pose, "/part/pose")
 
     def _on_path_stop(self, msg: PathStop) -> None:
-        if self.path_stop is None:
+        if self.path_stop is None and msg.path_deceleration > 0.0:  # a request is not yet a stop
             self.path_stop = msg
 
     def _on_forces(self, msg: BallJointForces) -> None:

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
-from merging_planner_node.process_signals import block_stop_signals
 from merging_planner_node.planning.kinematics import inverse_kinematics
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import SystemModel
+from merging_planner_node.process_signals import block_stop_signals
 
 
 def cpu_partition() -> tuple[set[int], set[int]]:

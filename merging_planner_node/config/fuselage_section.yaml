@@ -7,10 +7,11 @@ gravity: [0.0, 0.0, -9.80665]        # m/s^2, world frame
 nominal_pose:                        # pose at which every axis coordinate is zero (part frame = world frame)
   position: [0.0, 0.0, 0.0]          # m
   quaternion: [0.0, 0.0, 0.0, 1.0]   # x, y, z, w
+# a_stop, j_stop: e-stop limits of a coordinated stop (m/s^2, m/s^3), estimates: 5 x a_max and 20 x j_max
 axis_defaults:
-  x: {slider_mass: 500.0, stroke: [-0.150, 0.150], v_max: 0.010, a_max: 0.010, j_max: 0.050, f_max: 5000.0}   # all estimates
-  y: {slider_mass: 250.0, stroke: [-0.150, 0.150], v_max: 0.010, a_max: 0.010, j_max: 0.050, f_max: 5000.0}   # all estimates
-  z: {slider_mass: 100.0, stroke: [-0.100, 0.100], v_max: 0.010, a_max: 0.010, j_max: 0.050, f_max: 30000.0}  # all estimates
+  x: {slider_mass: 500.0, stroke: [-0.150, 0.150], v_max: 0.010, a_max: 0.010, j_max: 0.050, f_max: 5000.0, a_stop: 0.050, j_stop: 1.0}   # all estimates
+  y: {slider_mass: 250.0, stroke: [-0.150, 0.150], v_max: 0.010, a_max: 0.010, j_max: 0.050, f_max: 5000.0, a_stop: 0.050, j_stop: 1.0}   # all estimates
+  z: {slider_mass: 100.0, stroke: [-0.100, 0.100], v_max: 0.010, a_max: 0.010, j_max: 0.050, f_max: 30000.0, a_stop: 0.050, j_stop: 1.0}  # all estimates
 positioners:                         # ball-joint centres in the part frame, m (estimate: 6 m x 3 m rectangle, 2 m below the CoM)
   - {name: positioner_1, ball_joint: [3.0, 1.5, -2.0]}
   - {name: positioner_2, ball_joint: [3.0, -1.5, -2.0]}

@@ -35,7 +35,6 @@ SERVICE_QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE, dura
 FEEDBACK_PERIOD = 0.1  # s
 GOAL_SETTLE = 0.5  # s after the planned end (or a stop) before the result
 GOAL_POSITION, GOAL_ORIENTATION = 1e-4, np.radians(0.001)  # m, rad: the merge's goal tolerance
-CANCEL_STOP_DURATION = 0.05  # s
 CONNECT_WAIT = 5.0  # s a request waits for the part pose and the drivers (discovery after a start takes seconds)
 POLL_INTERVAL = 0.01  # s; the subscriptions' callbacks run on the executor's other threads
 SHUTDOWN_WAIT = 10.0  # s destroy_node waits for callbacks in flight (a plan takes < 1 s)
@@ -193,6 +192,8 @@ class PlannerNode(Node):
         self._peak_internal_force = max(self._peak_internal_force, msg.peak_internal_force)
 
     def _on_path_stop(self, msg: PathStop) -> None:
+        if msg.path_deceleration == 0.0:
+            return  # a request: the drivers design the stop and announce it
         self._path_stop = msg
         with self._schedule_lock:
             self._busy_until = min(self._busy_until, _seconds(msg.header.stamp) + msg.stop_duration + GOAL_SETTLE)
@@ -248,7 +249,8 @@ class PlannerNode(Node):
         return result
 
     def _request_stop(self, reason: str) -> None:
-        msg = PathStop(origin=self.get_fully_qualified_name(), reason=reason, stop_duration=CANCEL_STOP_DURATION)
+        """Ask the drivers for a coordinated stop; they design it within the e-stop limits and announce it."""
+        msg = PathStop(origin=self.get_fully_qualified_name(), reason=reason)
         msg.header.stamp = self.get_clock().now().to_msg()
         self.stop_publisher.publish(msg)
 
@@ -284,7 +286,6 @@ class PlannerNode(Node):
             status.position_error, status.orientation_error = pose_from_msg(measured, "/part/pose").distance_to(planned)
         status.peak_internal_force = self._peak_internal_force
         return feedback
-
 
     def destroy_node(self):
         self._closing.set()

@@ -5,8 +5,8 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from merging_planner_node.planning.dynamics import (
-    ball_joint_forces,
     axis_forces,
+    ball_joint_forces,
     min_norm_axis_forces,
     null_space_basis,
     null_space_projector,

@@ -17,7 +17,7 @@ from merging_planner_node.planning.planner import (
 )
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import model_from_dict
-from merging_planner_node.planning.time_scaling import QuinticScaling, SCurveScaling
+from merging_planner_node.planning.time_scaling import MIN_PHASE, QuinticScaling, SCurveScaling
 from merging_planner_node.planning.verification import verify_plan
 
 offsets = st.tuples(st.floats(0.001, 0.03), st.floats(-0.03, 0.03), st.floats(-0.03, 0.03))
@@ -48,7 +48,8 @@ def test_s_curve_is_time_optimal_like_ruckig(v, a, j):
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = [v], [a], [j]
     trajectory = ruckig.Trajectory(1)
     otg.calculate(inp, trajectory)
-    assert scaling.duration == pytest.approx(trajectory.duration, rel=1e-6)
+    # time-optimal, but for a constant-acceleration phase shorter than MIN_PHASE, removed by a lower jerk
+    assert trajectory.duration * (1 - 1e-9) <= scaling.duration <= trajectory.duration + MIN_PHASE
     t = np.linspace(0.0, scaling.duration, 20001)
     s, sd, sdd, sddd = scaling.evaluate(t)
     assert s[-1] == 1.0 and 0.0 <= 1.0 - s[-2] <= v * (t[1] - t[0])

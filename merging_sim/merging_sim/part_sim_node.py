@@ -5,13 +5,17 @@ from __future__ import annotations
 import numpy as np
 from geometry_msgs.msg import PoseStamped, Vector3, WrenchStamped
 from rclpy.node import Node
+from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
+from merging_axis_driver.joint_trajectory import AxisState, RejectedTrajectoryError
+from merging_axis_driver.messages import accept_message, stop_command
 from merging_interfaces.msg import BallJointForces, JointTrajectoryControllerState
+from merging_interfaces.msg import PathStop as PathStopMsg
 from merging_planner_node.node_runner import PeriodicLoop, run_node
 from merging_planner_node.planning.kinematics import ball_joint_positions
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import default_model_path, load_model
-from merging_planner_node.qos import STATE_QOS
+from merging_planner_node.qos import PATH_STOP_TOPIC, STATE_QOS
 from merging_planner_node.ros_conversions import pose_to_msg
 from merging_planner_node.watchdog_clock import WatchdogClock
 
@@ -30,8 +34,7 @@ class PartSimNode(Node):
         self.declare_parameter("damping_ratio", 0.7)
         self.declare_parameter("initial_pose", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])  # x y z m, qx qy qz qw
         self.declare_parameter("realtime_priority", 0)  # SCHED_FIFO priority of the loop, 0 = normal scheduling
-        self.declare_parameter("drive_watchdog", 0.05)  # s without a driver's report before its drives stop
-        self.declare_parameter("drive_quick_stop", 0.05)  # s of the drives' own ramp to standstill
+        self.declare_parameter("drive_watchdog", 0.05)  # s without a driver's report before its drives go on alone
         self.model = load_model(self.get_parameter("system_file").value)
         values = list(self.get_parameter("initial_pose").value)
         initial = Pose.from_position_quaternion(values[:3], values[3:], "initial_pose")
@@ -47,17 +50,19 @@ class PartSimNode(Node):
         zero = np.zeros(3)
         self.tip_states = [(np.nan, tip, zero, zero) for tip in ball_joint_positions(self.model, initial)]
         self.period = 1.0 / float(self.get_parameter("rate").value)
-        watchdog = DriveWatchdog(
-            float(self.get_parameter("drive_watchdog").value), float(self.get_parameter("drive_quick_stop").value)
-        )
+        watchdog = DriveWatchdog(float(self.get_parameter("drive_watchdog").value))
         self.drives = SimulatedDrives(watchdog, len(self.model.positioners))
         self.watchdog_clock = WatchdogClock(self.period)
         self.last_step = None
         self.sequence = 0
-        for index, name in enumerate(self.names):
+        for index, (name, positioner) in enumerate(zip(self.names, self.model.positioners, strict=True)):
             self.create_subscription(
                 JointTrajectoryControllerState, f"/{name}/controller_state", self._tip_callback(index), 10
             )
+            self.create_subscription(
+                JointTrajectoryMsg, f"/{name}/joint_trajectory", self._trajectory_callback(index, positioner), 10
+            )
+        self.create_subscription(PathStopMsg, PATH_STOP_TOPIC, self._on_path_stop, 10)
         self.pose_publisher = self.create_publisher(PoseStamped, "/part/pose", STATE_QOS)
         self.forces_publisher = self.create_publisher(BallJointForces, "/part/ball_joint_forces", STATE_QOS)
         self.wrench_publishers = [
@@ -81,6 +86,28 @@ class PartSimNode(Node):
 
         return on_controller_state
 
+    def _trajectory_callback(self, index: int, positioner):
+        """The drives of a positioner buffer its trajectory, as their driver accepts it."""
+        joints = [f"{positioner.name}_{axis}" for axis in "xyz"]
+        stroke = (np.array([a.stroke_min for a in positioner.axes]), np.array([a.stroke_max for a in positioner.axes]))
+
+        def on_trajectory(msg: JointTrajectoryMsg) -> None:
+            _, position, _, _ = self.tip_states[index]
+            rest = AxisState(position - self.model.axis_bases[index], np.zeros(3), np.zeros(3))
+            try:
+                trajectory = accept_message(msg, joints, stroke, self.get_clock().now().nanoseconds * 1e-9, rest)
+            except RejectedTrajectoryError:
+                return
+            self.drives.followers[index].follow(trajectory)
+
+        return on_trajectory
+
+    def _on_path_stop(self, msg: PathStopMsg) -> None:
+        command = stop_command(msg)
+        now = self.get_clock().now().nanoseconds * 1e-9
+        for follower in self.drives.followers:
+            follower.hear(command, now)
+
     def _step(self) -> None:
         now = self.get_clock().now()
         seconds = now.nanoseconds * 1e-9
@@ -101,7 +128,9 @@ class PartSimNode(Node):
                 for name, stamp, known in zip(self.names, stamps, heard, strict=True)
             ]
         )
-        tips, tip_velocities = self.drives.tips(stamps, positions, velocities, accelerations, age, silence)
+        tips, tip_velocities = self.drives.tips(
+            stamps, positions, velocities, accelerations, age, silence, start, self.model.axis_bases
+        )
         self.part.step(tips, tip_velocities, elapsed)
         stamp = now.to_msg()
         pose = PoseStamped(pose=pose_to_msg(self.part.state.pose))

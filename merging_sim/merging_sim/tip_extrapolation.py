@@ -1,10 +1,10 @@
 """Where the positioner tips are now, from their drivers' last reports, ROS-free (m, m/s, m/s^2, s, world frame).
 
 Between reports a tip moves on with its reported velocity and acceleration. A drive that hears nothing from its
-driver for longer than its communication watchdog stops by itself on its quick-stop ramp, its velocity falling
-linearly to zero over the ramp time, then holds, as fieldbus servo drives do when they lose their controller. The
-cell sets the watchdog to the drivers' heartbeat timeout and the ramp to their coordinated-stop duration, so the
-axes of a dead driver stop on the same schedule as the coordinated stop of all the others.
+driver for longer than its communication watchdog goes on by itself, as an interpolating drive with its
+trajectory buffered does: it follows its positioner's trajectory on its own clock and obeys the coordinated stops
+broadcast on the path-stop topic (the earliest standstill of all it has heard), so the axes of a dead driver and
+the live ones stand still at one point of the path. A drive with no trajectory holds where its watchdog fired.
 """
 
 from __future__ import annotations
@@ -13,19 +13,46 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from merging_axis_driver.joint_trajectory import JointTrajectory
+from merging_axis_driver.path_stop import StopCommand, StoppingClock
+
 
 @dataclass(frozen=True)
 class DriveWatchdog:
-    timeout: float = 0.05  # s without a report before the drive stops by itself
-    quick_stop: float = 0.05  # s of the drive's own ramp from its last velocity to standstill
+    timeout: float = 0.05  # s without a report before the drive goes on by itself
+
+
+class DriveFollower:
+    """One positioner's drives on their own: the trajectory it was given and the stops it has heard."""
+
+    def __init__(self):
+        self.trajectory: JointTrajectory | None = None
+        self.clock = StoppingClock()
+
+    def follow(self, trajectory: JointTrajectory) -> None:
+        self.trajectory, self.clock = trajectory, StoppingClock()
+
+    def hear(self, command: StopCommand, now: float) -> None:
+        if self.trajectory is not None and command.ramp is not None:
+            self.clock.adopt(command, now)
+
+    def reference(self, now: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """(3,) axis positions m and velocities m/s at now, or None without a trajectory."""
+        if self.trajectory is None:
+            return None
+        tau, rate, _ = self.clock.state(now)
+        state = self.trajectory.sample(tau)
+        return state.position, state.velocity * rate
 
 
 class SimulatedDrives:
-    """The drives of n tips; remembers where each drive's watchdog fired, so that a stopped drive holds."""
+    """The drives of n tips; remembers where each drive's watchdog fired, so that a drive without a trajectory
+    holds there."""
 
     def __init__(self, watchdog: DriveWatchdog, count: int):
         self.watchdog = watchdog
-        self.fired: list[tuple[float, np.ndarray, np.ndarray] | None] = [None] * count  # (report stamp, p, v)
+        self.followers = [DriveFollower() for _ in range(count)]
+        self.fired: list[tuple[float, np.ndarray] | None] = [None] * count  # (report stamp, tip position)
 
     def tips(
         self,
@@ -35,24 +62,26 @@ class SimulatedDrives:
         acceleration: np.ndarray,
         age: np.ndarray,
         silence: np.ndarray,
+        now: float,
+        bases: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """(n, 3) tip positions and velocities now, from each tip's last report (stamps (n,) s; position, velocity,
         acceleration (n, 3)). age (n,) s is the wall time since the report: a drive moves on during a pause of the
         simulating machine. silence (n,) s is that time counted on the simulation's running time, which decides
-        the watchdog."""
+        the watchdog. now: s on the common clock; bases (n, 3) m: tip position at axis coordinates 0."""
         watchdog = self.watchdog
         coast = (age - np.maximum(silence - watchdog.timeout, 0.0))[:, None]  # wall time until the watchdog fired
         tips = position + velocity * coast + acceleration * coast**2 / 2
         tip_velocities = velocity + acceleration * coast
         for i, stamp in enumerate(stamps):
-            overdue = silence[i] - watchdog.timeout
-            if overdue <= 0.0:
+            if silence[i] <= watchdog.timeout:
                 self.fired[i] = None
                 continue
             if self.fired[i] is None or self.fired[i][0] != stamp:
-                self.fired[i] = (stamp, tips[i].copy(), tip_velocities[i].copy())
-            _, fired_position, fired_velocity = self.fired[i]
-            ramp = min(overdue, watchdog.quick_stop)
-            tips[i] = fired_position + fired_velocity * (ramp - ramp**2 / (2 * watchdog.quick_stop))
-            tip_velocities[i] = fired_velocity * (1.0 - ramp / watchdog.quick_stop)
+                self.fired[i] = (stamp, tips[i].copy())
+            own = self.followers[i].reference(now)
+            if own is None:
+                tips[i], tip_velocities[i] = self.fired[i][1], np.zeros(3)
+            else:
+                tips[i], tip_velocities[i] = bases[i] + own[0], own[1]
         return tips, tip_velocities

@@ -2,22 +2,21 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
+from merging_axis_driver.joint_trajectory import AxisState, accept_trajectory
+from merging_axis_driver.path_stop import StopCommand, StopRamp
 from merging_sim.tip_extrapolation import DriveWatchdog, SimulatedDrives
 
-WATCHDOG = DriveWatchdog(timeout=0.05, quick_stop=0.05)
+WATCHDOG = DriveWatchdog(timeout=0.05)
 vectors = st.lists(st.floats(-0.01, 0.01), min_size=3, max_size=3).map(np.array)
+BASE = np.zeros((1, 3))
 
 
-def extrapolate(drives, position, velocity, acceleration, age, silence=None, stamp=1.0):
+def extrapolate(drives, position, velocity, acceleration, age, silence=None, stamp=1.0, now=1.0):
     silence = age if silence is None else silence
     p, v = drives.tips(
-        np.array([stamp]),
-        position[None],
-        velocity[None],
-        acceleration[None],
-        np.array([age]),
-        np.array([silence]),
-    )
+        np.array([stamp]), position[None], velocity[None], acceleration[None], np.array([age]),
+        np.array([silence]), now, BASE,
+    )  # fmt: skip
     return p[0], v[0]
 
 
@@ -35,37 +34,29 @@ def test_a_pause_of_the_simulation_is_no_lost_drive(position, velocity, silence,
     np.testing.assert_allclose(v, velocity, atol=1e-15)
 
 
-@given(vectors, vectors, st.lists(st.tuples(st.floats(0.001, 0.02), st.floats(0.0, 0.1)), min_size=1, max_size=60))
-def test_a_silent_drive_ramps_to_standstill_and_holds_through_later_pauses(position, velocity, steps):
+@given(vectors, vectors, st.floats(0.051, 1.0))
+def test_a_silent_drive_without_a_trajectory_holds_where_its_watchdog_fired(position, velocity, silence):
+    p, v = extrapolate(SimulatedDrives(WATCHDOG, 1), position, velocity, np.zeros(3), silence)
+    np.testing.assert_allclose(p, position + velocity * WATCHDOG.timeout, atol=1e-15)
+    np.testing.assert_allclose(v, 0.0, atol=0.0)
+
+
+def test_a_silent_drive_follows_its_trajectory_and_the_coordinated_stop():
+    times = np.linspace(0.0, 2.0, 21)
+    positions = np.outer(times, [0.01, 0.0, 0.0])
+    velocities = np.tile([0.01, 0.0, 0.0], (21, 1))
+    velocities[-1] = 0.0
+    trajectory = accept_trajectory(
+        ["x", "y", "z"], ["x", "y", "z"], 10.0, list(times), positions.tolist(), velocities.tolist(),
+        np.zeros((21, 3)).tolist(), 10.0, AxisState(np.zeros(3), np.zeros(3), np.zeros(3)),
+        (np.full(3, -1.0), np.full(3, 1.0)),
+    )  # fmt: skip
     drives = SimulatedDrives(WATCHDOG, 1)
-    age = silence = 0.0
-    for running, pause in steps:  # steps of running time, some followed by a pause of the simulating machine
-        silence += running
-        age += running
-        p, v = extrapolate(drives, position, velocity, np.zeros(3), age, silence)
-        if silence > WATCHDOG.timeout:  # pauses only once the watchdog has fired
-            age += pause
-    if silence >= WATCHDOG.timeout + WATCHDOG.quick_stop:
-        np.testing.assert_allclose(v, 0.0, atol=1e-15)
-        # coasting for the timeout, then half the velocity over the ramp: the area under the velocity profile
-        stopped = position + velocity * (WATCHDOG.timeout + WATCHDOG.quick_stop / 2)
-        np.testing.assert_allclose(p, stopped, atol=1e-6 * np.abs(velocity).max() + 1e-15)
-
-
-def test_the_ramp_is_continuous_in_position_and_velocity():
-    drives = SimulatedDrives(WATCHDOG, 1)
-    position, velocity = np.zeros(3), np.array([0.005, -0.002, 0.001])
-    ages = np.linspace(0.0, 0.2, 2001)
-    samples = [extrapolate(drives, position, velocity, np.zeros(3), age) for age in ages]
-    p, v = np.array([s[0] for s in samples]), np.array([s[1] for s in samples])
-    assert np.abs(np.diff(p, axis=0)).max() <= np.abs(velocity).max() * 1e-4 * 1.001
-    assert np.abs(np.diff(v, axis=0)).max() <= np.abs(velocity).max() / WATCHDOG.quick_stop * 1e-4 * 1.001
-    np.testing.assert_allclose(np.gradient(p[:, 0], ages), v[:, 0], atol=1e-4 * 0.005 / WATCHDOG.quick_stop)
-
-
-def test_a_new_report_revives_a_stopped_drive():
-    drives = SimulatedDrives(WATCHDOG, 1)
-    extrapolate(drives, np.zeros(3), np.full(3, 0.01), np.zeros(3), 0.5, stamp=1.0)
-    p, _ = extrapolate(drives, np.ones(3), np.full(3, 0.002), np.zeros(3), 0.01, stamp=1.6)
-    np.testing.assert_allclose(p, 1.0 + 0.002 * 0.01)
-    assert drives.fired == [None]
+    drives.followers[0].follow(trajectory)
+    ramp = StopRamp(10.9, 5.0, 100.0)
+    drives.followers[0].hear(StopCommand(ramp, "peer", "heartbeat missing"), 10.85)
+    p, v = extrapolate(drives, np.zeros(3), np.zeros(3), np.zeros(3), 0.3, stamp=10.6, now=10.8)
+    np.testing.assert_allclose(p, trajectory.sample(10.8).position, atol=1e-9)
+    p, v = extrapolate(drives, np.zeros(3), np.zeros(3), np.zeros(3), 1.0, stamp=10.6, now=12.0)
+    np.testing.assert_allclose(p, trajectory.sample(ramp.standstill).position, atol=1e-9)
+    np.testing.assert_allclose(v, 0.0, atol=1e-12)

@@ -7,6 +7,7 @@ forces (N): minimum-norm ball-joint forces plus each slider's own weight and ine
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +18,6 @@ from .geodesic_path import GeodesicPath
 from .pose import Pose
 from .system_model import SystemModel
 from .time_scaling import QuinticScaling, SCurveScaling
-
 
 MIN_POINT_SPACING = 1e-3  # s
 
@@ -136,7 +136,7 @@ class Plan:
                 if switch - bounds[-1] >= MIN_POINT_SPACING and segment.duration - switch >= MIN_POINT_SPACING:
                     bounds.append(float(switch))
             bounds.append(segment.duration)
-            for low, high in zip(bounds[:-1], bounds[1:], strict=True):
+            for low, high in itertools.pairwise(bounds):
                 count = int(np.ceil((high - low) / point_period)) + 1
                 pieces.append(segment.start_time + np.linspace(low, high, count))
         return np.unique(np.concatenate(pieces))

@@ -68,7 +68,9 @@ def force_terms(model: SystemModel, path: GeodesicPath, s: np.ndarray) -> ForceT
     n = len(s)
     return ForceTerms(
         static=axis_forces(model, rotations, zeros, zeros, zeros, np.zeros((n, 12))),
-        accel=axis_forces(model, rotations, np.tile(path.translation, (n, 1)), zeros, direction, d.first, gravity=False),
+        accel=axis_forces(
+            model, rotations, np.tile(path.translation, (n, 1)), zeros, direction, d.first, gravity=False
+        ),
         velocity=axis_forces(model, rotations, zeros, direction, zeros, d.second, gravity=False),
     )
 

@@ -11,7 +11,7 @@ import yaml
 from scipy.spatial.transform import Rotation
 
 AXIS_NAMES = ("x", "y", "z")
-AXIS_FIELDS = ("slider_mass", "stroke", "v_max", "a_max", "j_max", "f_max")
+AXIS_FIELDS = ("slider_mass", "stroke", "v_max", "a_max", "j_max", "f_max", "a_stop", "j_stop")
 
 
 class ConfigError(ValueError):
@@ -20,7 +20,8 @@ class ConfigError(ValueError):
 
 @dataclass(frozen=True)
 class AxisLimits:
-    """One axis: slider mass (kg), stroke (m, axis coordinate), v (m/s), a (m/s^2), jerk (m/s^3), force (N)."""
+    """One axis: slider mass (kg), stroke (m, axis coordinate), v (m/s), a (m/s^2), jerk (m/s^3), force (N), and the
+    e-stop limits of a coordinated stop a_stop (m/s^2, >= a_max) and j_stop (m/s^3, >= j_max)."""
 
     slider_mass: float
     stroke_min: float
@@ -29,6 +30,8 @@ class AxisLimits:
     a_max: float
     j_max: float
     f_max: float
+    a_stop: float
+    j_stop: float
 
 
 @dataclass(frozen=True)
@@ -126,7 +129,7 @@ def _axis_limits(fields: dict, key: str) -> AxisLimits:
     stroke = _vector(fields["stroke"], f"{key}.stroke", 2)
     if not stroke[0] < 0.0 < stroke[1]:
         raise ConfigError(f"{key}.stroke: must satisfy min < 0 < max (0 is the nominal pose), got {list(stroke)}")
-    return AxisLimits(
+    limits = AxisLimits(
         slider_mass=_number(fields["slider_mass"], f"{key}.slider_mass", nonnegative=True),
         stroke_min=float(stroke[0]),
         stroke_max=float(stroke[1]),
@@ -134,7 +137,16 @@ def _axis_limits(fields: dict, key: str) -> AxisLimits:
         a_max=_number(fields["a_max"], f"{key}.a_max", positive=True),
         j_max=_number(fields["j_max"], f"{key}.j_max", positive=True),
         f_max=_number(fields["f_max"], f"{key}.f_max", positive=True),
+        a_stop=_number(fields["a_stop"], f"{key}.a_stop", positive=True),
+        j_stop=_number(fields["j_stop"], f"{key}.j_stop", positive=True),
     )
+    for stop, motion in (("a_stop", "a_max"), ("j_stop", "j_max")):
+        if getattr(limits, stop) < getattr(limits, motion):
+            raise ConfigError(
+                f"{key}.{stop}: {getattr(limits, stop)} must be >= {motion} {getattr(limits, motion)} "
+                "(a stop may brake at least as hard as the motion accelerates)"
+            )
+    return limits
 
 
 def _rotation(quaternion: np.ndarray, key: str) -> Rotation:
@@ -161,6 +173,11 @@ def model_from_dict(data: dict) -> SystemModel:
     eigenvalues = np.linalg.eigvalsh(inertia)
     if eigenvalues.min() <= 0.0:
         raise ConfigError(f"part.inertia: must be positive definite, eigenvalues {eigenvalues.tolist()}")
+    if eigenvalues[0] + eigenvalues[1] < eigenvalues[2] * (1.0 - 1e-9):
+        raise ConfigError(
+            f"part.inertia: principal moments {eigenvalues.tolist()} kg m^2 violate the triangle inequality "
+            "A + B >= C that every rigid body satisfies"
+        )
     gravity = _vector(_require(data, "gravity", "<root>"), "gravity", 3)
 
     nominal = _mapping(data.get("nominal_pose", {"position": [0, 0, 0], "quaternion": [0, 0, 0, 1]}), "nominal_pose")
@@ -173,6 +190,8 @@ def model_from_dict(data: dict) -> SystemModel:
 
     defaults = _mapping(data.get("axis_defaults", {}), "axis_defaults")
     _reject_unknown(defaults, AXIS_NAMES, "axis_defaults")
+    for axis, fields in defaults.items():
+        _reject_unknown(_mapping(fields, f"axis_defaults.{axis}"), AXIS_FIELDS, f"axis_defaults.{axis}")
     positioner_list = _require(data, "positioners", "<root>")
     if not isinstance(positioner_list, list) or len(positioner_list) != 4:
         raise ConfigError(f"positioners: expected a list of 4 positioners, got {positioner_list!r}")

@@ -50,6 +50,45 @@ class QuinticScaling:
 
 
 @dataclass(frozen=True)
+class JerkPhases:
+    """A motion of piecewise constant jerk from an initial (position, velocity, acceleration), any units x:
+    durations (k,) s and jerks (k,) x/s^3; after the last phase it holds its final state at zero acceleration."""
+
+    initial: tuple[float, float, float]
+    durations: np.ndarray
+    jerks: np.ndarray
+
+    def __post_init__(self):
+        states = np.zeros((len(self.durations) + 1, 3))  # position, velocity, acceleration at each phase start
+        states[0] = self.initial
+        for k, (tau, jerk) in enumerate(zip(self.durations, self.jerks, strict=True)):
+            x, v, a = states[k]
+            states[k + 1] = (
+                x + v * tau + a * tau**2 / 2.0 + jerk * tau**3 / 6.0,
+                v + a * tau + jerk * tau**2 / 2.0,
+                a + jerk * tau,
+            )
+        object.__setattr__(self, "starts", np.concatenate([[0.0], np.cumsum(self.durations)]))
+        object.__setattr__(self, "states", states)
+
+    @property
+    def duration(self) -> float:
+        return float(self.starts[-1])
+
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(position, velocity, acceleration, jerk) at t (s from the start, clipped to [0, duration])."""
+        local = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        phase = np.clip(np.searchsorted(self.starts, local, side="right") - 1, 0, len(self.durations) - 1)
+        tau = local - self.starts[phase]
+        x0, v0, a0 = self.states[phase].T
+        jerk = np.where(np.asarray(t) < self.duration, self.jerks[phase], 0.0)
+        x = x0 + v0 * tau + a0 * tau**2 / 2.0 + self.jerks[phase] * tau**3 / 6.0
+        v = v0 + a0 * tau + self.jerks[phase] * tau**2 / 2.0
+        a = a0 + self.jerks[phase] * tau
+        return x, v, a, jerk
+
+
+@dataclass(frozen=True)
 class SCurveScaling:
     """Time-optimal rest-to-rest motion of s over [0, 1] with |s_dot| <= v, |s_ddot| <= a, |s_dddot| <= j.
 
@@ -97,25 +136,14 @@ class SCurveScaling:
                 jerk_time,
             ]
         )
-        jerks = np.array([j, 0.0, -j, 0.0, -j, 0.0, j])
-        states = np.zeros((8, 3))  # s, s_dot, s_ddot at each phase boundary
-        for k, (tau, jerk) in enumerate(zip(durations, jerks, strict=True)):
-            s, sd, sdd = states[k]
-            states[k + 1] = (
-                s + sd * tau + sdd * tau**2 / 2.0 + jerk * tau**3 / 6.0,
-                sd + sdd * tau + jerk * tau**2 / 2.0,
-                sdd + jerk * tau,
-            )
-        object.__setattr__(self, "_durations", durations)
-        object.__setattr__(self, "_jerks", jerks)
-        object.__setattr__(self, "_starts", np.concatenate([[0.0], np.cumsum(durations)]))
-        object.__setattr__(self, "_states", states)
+        phases = JerkPhases((0.0, 0.0, 0.0), durations, np.array([j, 0.0, -j, 0.0, -j, 0.0, j]))
+        object.__setattr__(self, "_phases", phases)
         object.__setattr__(self, "peak_velocity", peak_velocity)
         object.__setattr__(self, "peak_acceleration", peak_acceleration)
 
     @property
     def unscaled_duration(self) -> float:
-        return float(self._starts[-1])
+        return self._phases.duration
 
     @property
     def duration(self) -> float:
@@ -124,20 +152,13 @@ class SCurveScaling:
     @property
     def switch_times(self) -> np.ndarray:
         """Interior instants (s) where the jerk jumps: the starts of the non-empty phases after the first."""
-        starts = self._starts[1:-1][self._durations[1:] > 0.0] * self.time_scale
+        starts = self._phases.starts[1:-1][self._phases.durations[1:] > 0.0] * self.time_scale
         return starts[(starts > 0.0) & (starts < self.duration)]
 
     def evaluate(self, t: np.ndarray):
         t = np.asarray(t, dtype=float)
         k = self.time_scale
-        local = np.clip(t / k, 0.0, self.unscaled_duration)
-        phase = np.clip(np.searchsorted(self._starts, local, side="right") - 1, 0, 6)
-        tau = local - self._starts[phase]
-        s0, sd0, sdd0 = self._states[phase].T
-        jerk = self._jerks[phase]
-        s = s0 + sd0 * tau + sdd0 * tau**2 / 2.0 + jerk * tau**3 / 6.0
-        sd = sd0 + sdd0 * tau + jerk * tau**2 / 2.0
-        sdd = sdd0 + jerk * tau
+        s, sd, sdd, jerk = self._phases.evaluate(t / k)
         inside = (t >= 0.0) & (t < self.duration)
         s = np.where(t >= self.duration, 1.0, s)
         return s, sd / k * inside, sdd / k**2 * inside, jerk / k**3 * inside

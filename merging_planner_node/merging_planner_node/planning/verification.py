@@ -142,6 +142,13 @@ def verify_plan(plan: Plan, rate: float = 1000.0, point_period: float = POINT_PE
         f"switch) interpolated by quintic splines as the drivers do, at {rate:.0f} Hz"
     )
     return VerificationReport(
-        rate, len(times), peaks, position_error, orientation_error, float(distance_error.max()), samples, points,
+        rate,
+        len(times),
+        peaks,
+        position_error,
+        orientation_error,
+        float(distance_error.max()),
+        samples,
+        points,
         reference,
     )
