@@ -45,7 +45,9 @@ def test_fault_ends_in_a_coordinated_stop_within_limits(tmp_path, fault):
     assert STOPS[fault] in stop.reason
     assert stop.peak_force_ratio < 1.0  # every axis force stays within its limit during the stop
     if not fault.startswith("lag"):  # a lagging axis settles at its own (degraded) pace
-        assert stop.standstill_after <= 0.1
+        # from the ramp start: ~0.25 s from full speed within a_stop / j_stop, up to ~2 x that where the
+        # trajectory itself accelerates (the conservative one-pass design)
+        assert stop.standstill_after <= 0.6
     assert all(count == 0 for count in lost_messages(recording).values())
     assert "COORDINATED STOP" in (bag / "report.md").read_text()
 

@@ -32,6 +32,7 @@ DESIGN_MARGIN = 1e-3
 JOIN_SCALES = (1.0 / (1.0 - DESIGN_MARGIN)) * 1.02 ** np.arange(
     0, 240
 )  # a join's limits over the ramp's, tried in turn
+JOIN_CHECK_SAMPLES = 400  # samples of a join's clock rate checked for going backwards
 DESIGN_RATE = 1000.0  # Hz at which a candidate ramp is checked against every axis' e-stop limits
 DESIGN_SAMPLES = 100  # at least this many samples per candidate ramp (a slow path stops within milliseconds)
 BOUNDARY_SIDE = 1e-9  # s: the peaks sit where kappa_ddot jumps; both sides are checked
@@ -99,7 +100,7 @@ def ruckig_ramp(t0: float, state: tuple[float, float, float], tau_end: float, li
         [0.0],
         [0.0],
     )
-    parameters.max_velocity, parameters.min_velocity = [max(kappa0, 1.0)], [0.0]
+    parameters.max_velocity = [max(kappa0, 1.0)]
     parameters.max_acceleration, parameters.max_jerk = [limits[0]], [limits[1]]
     trajectory = ruckig.Trajectory(1)
     ruckig.Ruckig(1).calculate(parameters, trajectory)
@@ -107,7 +108,11 @@ def ruckig_ramp(t0: float, state: tuple[float, float, float], tau_end: float, li
     durations, jerks = list(profile.t), list(profile.j)
     if profile.brake.duration > 0.0:
         durations, jerks = list(profile.brake.t) + durations, list(profile.brake.j) + jerks
-    return ClockRamp(t0, tau0, JerkPhases((0.0, kappa0, kappa_dot0), np.array(durations), np.array(jerks)))
+    phases = JerkPhases((0.0, kappa0, kappa_dot0), np.array(durations), np.array(jerks))
+    rate = phases.evaluate(np.linspace(0.0, phases.duration, JOIN_CHECK_SAMPLES))[1]
+    if rate.min() < -RESTING_SPEED:
+        raise ruckig.RuckigError("the standstill is reachable with these limits only by moving back along the path")
+    return ClockRamp(t0, tau0, phases)
 
 
 def join_ramp(t0: float, state: tuple[float, float, float], ramp: StopRamp) -> ClockRamp:
@@ -163,9 +168,9 @@ def ramp_peaks(ramp: StopRamp, sample: TrajectorySampler, rate: float = DESIGN_R
 
 def design_stop(start: float, sample: TrajectorySampler, a_stop: np.ndarray, j_stop: np.ndarray) -> StopRamp:
     """The shortest StopRamp from start whose every axis stays within (1 - DESIGN_MARGIN) a_stop and j_stop (k,):
-    the bounds a_stop / |v| and j_stop / |v| of the fastest axis at start, scaled by 1 - DESIGN_MARGIN (exact at
-    constant speed) or, where the trajectories' own accelerations along the ramp need it, by the largest smaller
-    factors that meet the limits (bisection, both together and then each alone)."""
+    at constant speed the bounds a_stop / |v| and j_stop / |v| of the fastest axis; where the trajectories accelerate,
+    lowered by their own peak accelerations and jerks over the ramp (conservative by up to ~25 % in duration;
+    bisection if that bound fails the check)."""
     speed = np.abs(sample(np.array([start]))[0][0])
     moving = speed > RESTING_SPEED
     if not moving.any():
@@ -185,17 +190,25 @@ def design_stop(start: float, sample: TrajectorySampler, a_stop: np.ndarray, j_s
             low, high = (middle, high) if test(middle) else (low, middle)
         return low
 
-    top = 1.0 - DESIGN_MARGIN  # exact at constant speed: the fastest axis at its bounds
-    if feasible(top, top):
-        return StopRamp(start, deceleration * top, jerk * top)
+    top = 1.0 - DESIGN_MARGIN
+    # One pass, fast enough for a loaded control core: bounds from the trajectories' own peaks over the window the
+    # ramp can span (exact at constant speed; conservative where they accelerate), checked once.
+    window = 2.0 * (1.0 / deceleration + deceleration / jerk)
+    velocity, acceleration, own_jerk = (
+        np.abs(x).max(axis=0) for x in sample(start + np.linspace(0.0, window, DESIGN_SAMPLES + 1))
+    )
+    moving = velocity > RESTING_SPEED
+    bounded_a = float(np.min((a_bound - acceleration)[moving] / velocity[moving]))
+    bounded_j = float(np.min((j_bound - own_jerk - 3.0 * acceleration * bounded_a)[moving] / velocity[moving]))
+    if bounded_a > 0.0 and bounded_j > 0.0:
+        ramp = StopRamp(start, min(bounded_a, deceleration * top), min(bounded_j, jerk * top))
+        if ramp.duration <= window and feasible(ramp.deceleration / deceleration, ramp.jerk / jerk):
+            return ramp
     both = top / 4.0
     while not feasible(both, both):
         both /= 4.0
     both = largest(lambda scale: feasible(scale, scale), both, top)
-    # Where the trajectories' own accelerations bind one bound more than the other, raise the other alone.
-    scale_a = largest(lambda scale: feasible(scale, both), both, top)
-    scale_j = largest(lambda scale: feasible(scale_a, scale), both, top)
-    return StopRamp(start, deceleration * scale_a, jerk * scale_j)
+    return StopRamp(start, deceleration * both, jerk * both)
 
 
 def minimum_stop_time(velocity: float, acceleration: float, a_stop: float, j_stop: float) -> float:

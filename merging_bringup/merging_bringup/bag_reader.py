@@ -64,7 +64,7 @@ def read_recording(bag: Path) -> MergeRecording:
                 recording.joint_velocity.setdefault(name, []).append(list(msg.velocity))
             elif topic == "/plan_merge/events":
                 recording.plan_events.append(msg)
-            elif topic == "/merging/path_stop":
+            elif topic == "/merging/path_stop" and msg.path_deceleration > 0.0:  # requests are not stops
                 recording.path_stops.append((_time(msg.header.stamp), msg.origin, msg.reason))
             elif topic.endswith("/driver_status") and msg.state == FOLLOWING:
                 recording.following_silence.setdefault(msg.positioner, []).append(msg.longest_silence)
