@@ -17,7 +17,7 @@ pytestmark = pytest.mark.system
 
 STOPS = {
     "stall:positioner_2_z@3s": "positioner_2_z: following error",
-    "lag:positioner_3_x@2s": "positioner_3_x",
+    "lag:positioner_3_x@2s": "departs from the planned",  # the internal-force alarm; any axis may see it first
     "kill:driver_positioner_2@3s": "heartbeat of positioner_2 missing",
     "silence:part_sim@3s": "ball-joint force feed missing",
 }
