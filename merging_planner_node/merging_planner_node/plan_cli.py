@@ -53,8 +53,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# Options whose values may start with "-" ("-5,0,0,...", "-x"), which argparse would otherwise take for an option.
+SIGNED_VALUE_OPTIONS = ("--initial", "--target", "--docking-axis")
+
+
+def _attach_signed_values(argv: list[str]) -> list[str]:
+    """["--initial", "-5,0,0,0,0,0"] -> ["--initial=-5,0,0,0,0,0"]."""
+    joined, rest = [], list(argv)
+    while rest:
+        word = rest.pop(0)
+        if word in SIGNED_VALUE_OPTIONS and rest:
+            word = f"{word}={rest.pop(0)}"
+        joined.append(word)
+    return joined
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(_attach_signed_values(sys.argv[1:] if argv is None else argv))
     try:
         model = load_model(args.config or default_model_path())
         parse = parse_si_quaternion if args.si else parse_mm_zxz_deg

@@ -54,3 +54,7 @@ def test_bad_config_exits_non_zero(tmp_path, capsys):
     broken.write_text("part: {mass: -3}\n")
     assert main(["--config", str(broken)]) == 2
     assert "part.mass" in capsys.readouterr().err
+
+
+def test_negative_values_and_axes_are_taken_as_values(tmp_path):
+    assert main(["--initial", "-5,0,0,0,0,0", "--docking-axis", "-x", "--standoff", "5"]) == 0
