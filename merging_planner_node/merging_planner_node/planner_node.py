@@ -183,7 +183,10 @@ class PlannerNode(Node):
         names = []
         for positioner, publisher in zip(self.model.positioners, self.trajectory_publishers, strict=True):
             subscribers = self.get_subscriptions_info_by_topic(publisher.topic_name)
-            connected = any(s.node_name == "axis_driver" for s in subscribers)
+            # its own driver: peers subscribe to every trajectory too (to design stops of all 12 axes)
+            connected = any(
+                s.node_name == "axis_driver" and s.node_namespace == f"/{positioner.name}" for s in subscribers
+            )
             if not connected or publisher.get_subscription_count() < len(subscribers):
                 names.append(positioner.name)
         return names
