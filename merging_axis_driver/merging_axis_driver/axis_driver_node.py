@@ -17,7 +17,7 @@ from merging_interfaces.msg import DriverStatus, JointTrajectoryControllerState
 from merging_interfaces.msg import PathStop as PathStopMsg
 from merging_planner_node.node_runner import PeriodicLoop, run_node
 from merging_planner_node.planning.system_model import default_model_path, load_model
-from merging_planner_node.qos import PATH_STOP_TOPIC, STATE_QOS
+from merging_planner_node.qos import PATH_STOP_TOPIC, STATE_QOS, TRAJECTORY_WATCH_QOS
 from merging_planner_node.watchdog_clock import WatchdogClock
 
 from .backend import SimServoBackend
@@ -51,6 +51,9 @@ class AxisDriverNode(Node):
         self.declare_parameter("internal_force_alarm", 1000.0)  # N of axis force beyond the planned one
         self.declare_parameter("fault", "")  # simulation only: stall|lag:<x|y|z>@<s after the trajectory start>
         self.positioner = self.get_parameter("positioner").value
+        # Times inside this driver are s after this epoch (a whole second of the clock at start-up): a reference
+        # computed at 1.8e9 s would be off by up to ~0.1 us, and its jerk over a loop period by ~2e-5 relative.
+        self.epoch_ns = self.get_clock().now().nanoseconds // 1_000_000_000 * 1_000_000_000
         model = load_model(self.get_parameter("system_file").value)
         names = [p.name for p in model.positioners]
         index = names.index(self.positioner)
@@ -105,7 +108,10 @@ class AxisDriverNode(Node):
                     np.array([a.stroke_max for a in positioner.axes]),
                 )
                 self.create_subscription(
-                    JointTrajectoryMsg, f"/{peer}/joint_trajectory", self._peer_trajectory_callback(peer, stroke), 10
+                    JointTrajectoryMsg,
+                    f"/{peer}/joint_trajectory",
+                    self._peer_trajectory_callback(peer, stroke),
+                    TRAJECTORY_WATCH_QOS,
                 )
         self.loop = PeriodicLoop(
             self, self.period, self._control_step, int(self.get_parameter("realtime_priority").value)
@@ -113,19 +119,22 @@ class AxisDriverNode(Node):
         self.loop.start()
         self.get_logger().info(f"ready: {self.positioner} at {1.0 / self.period:.0f} Hz")
 
+    def _now(self) -> float:
+        return (self.get_clock().now().nanoseconds - self.epoch_ns) * 1e-9
+
     def _on_ball_joint_wrench(self, msg: WrenchStamped) -> None:
         force = msg.wrench.force
         self.ball_joint_force = np.array([force.x, force.y, force.z])
-        self.force_feed_time = seconds(msg.header.stamp)
+        self.force_feed_time = seconds(msg.header.stamp, self.epoch_ns)
 
     def _on_peer_status(self, msg: DriverStatus) -> None:
-        self.peer_heartbeats[msg.positioner] = seconds(msg.header.stamp)
+        self.peer_heartbeats[msg.positioner] = seconds(msg.header.stamp, self.epoch_ns)
 
     def _on_path_stop(self, msg: PathStopMsg) -> None:
-        self.heard_stops.append(stop_command(msg))
+        self.heard_stops.append(stop_command(msg, self.epoch_ns))
 
     def _accept(self, msg: JointTrajectoryMsg, joint_names: list[str], stroke, state: AxisState):
-        return accept_message(msg, joint_names, stroke, self.get_clock().now().nanoseconds * 1e-9, state)
+        return accept_message(msg, joint_names, stroke, self._now(), state, self.epoch_ns)
 
     def _peer_trajectory_callback(self, peer: str, stroke):
         joints = [f"{peer}_{axis}" for axis in "xyz"]
@@ -206,7 +215,7 @@ class AxisDriverNode(Node):
 
     def _control_step(self) -> None:
         clock_now = self.get_clock().now()
-        now = clock_now.nanoseconds * 1e-9
+        now = (clock_now.nanoseconds - self.epoch_ns) * 1e-9
         self.watchdog_clock.tick(now)
         self._follow_stops(now, clock_now)
         reference = self._reference(now)
@@ -253,7 +262,8 @@ class AxisDriverNode(Node):
         )
         msg.header.stamp = (clock_now + Duration(nanoseconds=round(STOP_LEAD * 1e9))).to_msg()
         self.stop_publisher.publish(msg)
-        command = StopCommand(StopRamp(seconds(msg.header.stamp), ramp.deceleration, ramp.jerk), msg.origin, reason)
+        start = seconds(msg.header.stamp, self.epoch_ns)
+        command = StopCommand(StopRamp(start, ramp.deceleration, ramp.jerk), msg.origin, reason)
         if self.clock.adopt(command, now):
             self._report_stop(command)
 

@@ -10,19 +10,22 @@ from .joint_trajectory import AxisState, JointTrajectory, accept_trajectory
 from .path_stop import StopCommand, StopRamp
 
 
-def seconds(stamp) -> float:
-    """builtin_interfaces Time or Duration in s."""
-    return stamp.sec + stamp.nanosec * 1e-9
+def seconds(stamp, epoch_ns: int = 0) -> float:
+    """builtin_interfaces Time (or Duration) in s after epoch_ns (ns), exact in integers before the conversion: a
+    clock near 1.8e9 s is resolved to ~0.2 us in a float, an epoch-relative one to ~1e-14 s."""
+    return (stamp.sec * 1_000_000_000 + stamp.nanosec - epoch_ns) * 1e-9
 
 
 def accept_message(
-    msg: JointTrajectoryMsg, joint_names: list[str], stroke, now: float, state: AxisState
+    msg: JointTrajectoryMsg, joint_names: list[str], stroke, now: float, state: AxisState, epoch_ns: int = 0
 ) -> JointTrajectory:
-    """accept_trajectory of a message (raises RejectedTrajectoryError naming the value and the rule)."""
+    """accept_trajectory of a message, times in s after epoch_ns (raises RejectedTrajectoryError naming the value
+    and the rule)."""
+    stamp = msg.header.stamp
     return accept_trajectory(
         list(msg.joint_names),
         joint_names,
-        seconds(msg.header.stamp),
+        0.0 if stamp.sec == 0 and stamp.nanosec == 0 else seconds(stamp, epoch_ns),
         [seconds(p.time_from_start) for p in msg.points],
         [list(p.positions) for p in msg.points],
         [list(p.velocities) for p in msg.points],
@@ -34,9 +37,9 @@ def accept_message(
     )
 
 
-def stop_command(msg: PathStopMsg) -> StopCommand:
-    """A heard PathStop; a request (path_deceleration 0) carries no ramp."""
+def stop_command(msg: PathStopMsg, epoch_ns: int = 0) -> StopCommand:
+    """A heard PathStop, times in s after epoch_ns; a request (path_deceleration 0) carries no ramp."""
     ramp = None
     if msg.path_deceleration > 0.0:
-        ramp = StopRamp(seconds(msg.header.stamp), msg.path_deceleration, msg.path_jerk)
+        ramp = StopRamp(seconds(msg.header.stamp, epoch_ns), msg.path_deceleration, msg.path_jerk)
     return StopCommand(ramp, msg.origin, msg.reason)

@@ -24,9 +24,9 @@ import ruckig
 from merging_planner_node.planning.time_scaling import JerkPhases
 from merging_planner_node.planning.trajectory_interpolation import sample_points
 
-# s from the detection to the start of the ramp: longer than designing it (<= ~20 ms here) and delivering it, so
-# every peer hears the stop before its ramp begins; a driver late by d must brake ~d / (duration / 2) harder
-STOP_LEAD = 0.03
+# s from the detection to the start of the ramp: longer than designing it (~1 ms, <= 10 ms on a loaded core) and
+# delivering it, so every peer hears the stop before its ramp begins; one that is late joins it and must brake harder
+STOP_LEAD = 0.015
 # relative: a designed ramp stays this far inside a_stop and j_stop, room for drivers that join it a little late
 DESIGN_MARGIN = 1e-3
 JOIN_SCALES = (1.0 / (1.0 - DESIGN_MARGIN)) * 1.02 ** np.arange(

@@ -31,9 +31,13 @@ class MergeRecording:
     joint_position: dict[str, list] = field(default_factory=dict)
     joint_velocity: dict[str, list] = field(default_factory=dict)
     plan_events: list = field(default_factory=list)
-    path_stops: list = field(default_factory=list)  # (stamp s, origin, reason)
+    path_stops: list = field(default_factory=list)  # (ramp start s, origin, reason) of stops with a ramp
     sequences: dict[str, list] = field(default_factory=dict)
     following_silence: dict[str, list] = field(default_factory=dict)  # positioner -> longest silences s, following
+    # positioner -> controller_state references: stamps in integer ns (exact differences), velocities, accelerations
+    reference_time_ns: dict[str, list] = field(default_factory=dict)
+    reference_velocity: dict[str, list] = field(default_factory=dict)
+    reference_acceleration: dict[str, list] = field(default_factory=dict)
 
 
 def mcap_file(bag: Path) -> Path:
@@ -62,6 +66,12 @@ def read_recording(bag: Path) -> MergeRecording:
                 recording.joint_time.setdefault(name, []).append(_time(msg.header.stamp))
                 recording.joint_position.setdefault(name, []).append(list(msg.position))
                 recording.joint_velocity.setdefault(name, []).append(list(msg.velocity))
+            elif topic.endswith("/controller_state") and topic.startswith("/positioner_"):
+                name = topic.split("/")[1]
+                stamp = msg.header.stamp
+                recording.reference_time_ns.setdefault(name, []).append(stamp.sec * 1_000_000_000 + stamp.nanosec)
+                recording.reference_velocity.setdefault(name, []).append(list(msg.reference.velocities))
+                recording.reference_acceleration.setdefault(name, []).append(list(msg.reference.accelerations))
             elif topic == "/plan_merge/events":
                 recording.plan_events.append(msg)
             elif topic == "/merging/path_stop" and msg.path_deceleration > 0.0:  # requests are not stops

@@ -53,12 +53,12 @@ STANDSTILL_VELOCITY = 1e-4  # m/s: 1 % of the axis speed limit
 class StopMetrics:
     """The first coordinated stop of a recording: when, who, why, and how the cell came to rest."""
 
-    time: float  # s since the epoch: the stop's common start (= detection)
+    time: float  # s since the epoch: the common start of the stop's ramp
     origin: str
     reason: str
-    standstill_after: float  # s from detection until every still-publishing axis is below STANDSTILL_VELOCITY
-    peak_internal_force: float  # N, from detection to the end of the recording
-    peak_force_ratio: float  # max |axis force| / limit from detection on
+    standstill_after: float  # s from the ramp start until every still-publishing axis is below STANDSTILL_VELOCITY
+    peak_internal_force: float  # N, from the ramp start to the end of the recording
+    peak_force_ratio: float  # max |axis force| / limit from the ramp start on
 
 
 def stop_metrics(recording: MergeRecording, model) -> StopMetrics | None:
@@ -86,6 +86,44 @@ def stop_metrics(recording: MergeRecording, model) -> StopMetrics | None:
         float(internal.max()) if internal.size else 0.0,
         float(forces.max()) if forces.size else 0.0,
     )
+
+
+@dataclass(frozen=True)
+class ReferencePeaks:
+    """Peaks of the references the drivers executed (controller_state), as ratios to their limits: while
+    following (before the first stop's ramp) against v, a, jerk; while stopping against a_stop, j_stop. Jerk is the
+    finite difference of consecutive reference accelerations (their mean jerk, a lower bound of the peak)."""
+
+    velocity: float
+    acceleration: float
+    jerk: float
+    stop_acceleration: float
+    stop_jerk: float
+
+
+def reference_peaks(recording: MergeRecording, model) -> ReferencePeaks:
+    stop_ns = min((round(stop[0] * 1e9) for stop in recording.path_stops), default=None)
+    peaks = dict.fromkeys(ReferencePeaks.__dataclass_fields__, 0.0)
+    limits = {name: model.axis_limit(name).reshape(-1, 3) for name in ("v_max", "a_max", "j_max", "a_stop", "j_stop")}
+    names = [p.name for p in model.positioners]
+    for name, stamps in recording.reference_time_ns.items():
+        index = names.index(name)
+        times = np.array(stamps, dtype=np.int64)
+        velocity = np.abs(np.array(recording.reference_velocity[name]))
+        acceleration = np.array(recording.reference_acceleration[name])
+        jerk = np.abs(np.diff(acceleration, axis=0)) / (np.diff(times)[:, None] * 1e-9)
+        following = times < stop_ns if stop_ns is not None else np.ones(len(times), dtype=bool)
+        following_steps = following[1:]  # steps that end before the ramp starts
+        for key, values, mask, limit in (
+            ("velocity", velocity, np.ones(len(times), dtype=bool), "v_max"),
+            ("acceleration", np.abs(acceleration), following, "a_max"),
+            ("jerk", jerk, following_steps, "j_max"),
+            ("stop_acceleration", np.abs(acceleration), ~following, "a_stop"),
+            ("stop_jerk", jerk, ~following_steps, "j_stop"),
+        ):
+            if mask.any():
+                peaks[key] = max(peaks[key], float((values[mask] / limits[limit][index]).max()))
+    return ReferencePeaks(**peaks)
 
 
 def lost_messages(recording: MergeRecording) -> dict[str, int]:
@@ -119,8 +157,8 @@ def write_report(bag: Path, config: str | None = None) -> Path:
         lines += [
             "## Coordinated stop",
             "",
-            f"- detection to standstill (every axis below {STANDSTILL_VELOCITY * 1e3:.1f} mm/s): "
-            f"{stop.standstill_after * 1e3:.0f} ms (target 100 ms)",
+            f"- ramp start to standstill (every axis below {STANDSTILL_VELOCITY * 1e3:.1f} mm/s): "
+            f"{stop.standstill_after * 1e3:.0f} ms",
             f"- peak internal force from detection on: {stop.peak_internal_force:.0f} N",
             f"- peak axis force from detection on: {stop.peak_force_ratio * 100:.1f} % of its limit",
             "",
@@ -210,6 +248,20 @@ def write_report(bag: Path, config: str | None = None) -> Path:
                 f"{deviation / static_load * 100:.2f} % of the static load {static_load:.0f} N (target 2 %)"
             )
         lines.append(f"- peak internal force: {internal.max():.1f} N")
+    if recording.reference_time_ns:
+        peaks = reference_peaks(recording, model)
+        lines += [
+            "",
+            "## Executed reference",
+            "",
+            "Peaks of the references the drivers executed (controller_state; jerk from consecutive accelerations), "
+            "as fractions of their limits:",
+            "",
+            "| | velocity / v_max | acceleration / a_max | jerk / j_max | acceleration / a_stop | jerk / j_stop |",
+            "|---|---|---|---|---|---|",
+            f"| peak | {peaks.velocity:.6f} | {peaks.acceleration:.6f} | {peaks.jerk:.6f} | "
+            f"{peaks.stop_acceleration:.6f} | {peaks.stop_jerk:.6f} |",
+        ]
     if recording.following_silence:
         lines += [
             "",

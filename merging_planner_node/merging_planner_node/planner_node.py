@@ -27,7 +27,7 @@ from .planning.planner import VerifiedPlan, plan_merge
 from .planning.pose import Pose
 from .planning.system_model import ConfigError, default_model_path, load_model
 from .planning.verification import POINT_PERIOD
-from .qos import PATH_STOP_TOPIC
+from .qos import PATH_STOP_TOPIC, TRAJECTORY_QOS
 from .ros_conversions import plan_to_msg, pose_from_msg, spec_from_request, time_msg
 
 # Requests wait in this queue while one is planned: deep enough for bursts from many operator clients.
@@ -62,7 +62,8 @@ class PlannerNode(Node):
         self._in_flight = 0
         self._in_flight_changed = threading.Condition()
         self.trajectory_publishers = [
-            self.create_publisher(JointTrajectory, f"/{p.name}/joint_trajectory", 10) for p in self.model.positioners
+            self.create_publisher(JointTrajectory, f"/{p.name}/joint_trajectory", TRAJECTORY_QOS)
+            for p in self.model.positioners
         ]
         self.event_publisher = self.create_publisher(PlanMergeEvent, "/plan_merge/events", EVENT_QOS)
         self.create_subscription(

@@ -13,3 +13,14 @@ STATE_QOS = QoSProfile(
 
 # Coordinated path-consistent stops (merging_interfaces/PathStop): any driver or the planner publishes, all obey.
 PATH_STOP_TOPIC = "/merging/path_stop"
+
+# The per-positioner trajectories: kept for late joiners (transient local, the newest one), so that a watcher that
+# subscribes with TRAJECTORY_WATCH_QOS (peer drivers designing stops, the simulated drives) cannot miss it. A
+# driver's own subscription stays volatile: it executes only what is published while it listens.
+TRAJECTORY_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+TRAJECTORY_WATCH_QOS = TRAJECTORY_QOS

@@ -15,14 +15,15 @@ from merging_planner_node.node_runner import PeriodicLoop, run_node
 from merging_planner_node.planning.kinematics import ball_joint_positions
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import default_model_path, load_model
-from merging_planner_node.qos import PATH_STOP_TOPIC, STATE_QOS
+from merging_planner_node.qos import PATH_STOP_TOPIC, STATE_QOS, TRAJECTORY_WATCH_QOS
 from merging_planner_node.ros_conversions import pose_to_msg
 from merging_planner_node.watchdog_clock import WatchdogClock
 
 from .part_dynamics import CompliantPart
 from .tip_extrapolation import DriveWatchdog, SimulatedDrives
 
-MAX_STEP_GAP = 0.25  # s: a longer stall of this process is not caught up
+MAX_STEP_GAP = 30.0  # s: a longer stall of this process is not caught up (it would take seconds to integrate)
+PAUSE = 2.0  # loop periods: a longer step follows a pause of this process and is caught up through the gap
 
 
 class PartSimNode(Node):
@@ -51,16 +52,22 @@ class PartSimNode(Node):
         self.tip_states = [(np.nan, tip, zero, zero) for tip in ball_joint_positions(self.model, initial)]
         self.period = 1.0 / float(self.get_parameter("rate").value)
         watchdog = DriveWatchdog(float(self.get_parameter("drive_watchdog").value))
-        self.drives = SimulatedDrives(watchdog, len(self.model.positioners))
+        quick_stop = self.model.axis_limit("a_stop").reshape(-1, 3)
+        self.drives = SimulatedDrives(watchdog, quick_stop)
         self.watchdog_clock = WatchdogClock(self.period)
         self.last_step = None
+        self.last_tips = None  # (4, 3) m, the tips at the end of the last step
+        self.drives_alone = [False] * len(self.model.positioners)  # per positioner: its drives go on by themselves
         self.sequence = 0
         for index, (name, positioner) in enumerate(zip(self.names, self.model.positioners, strict=True)):
             self.create_subscription(
                 JointTrajectoryControllerState, f"/{name}/controller_state", self._tip_callback(index), 10
             )
             self.create_subscription(
-                JointTrajectoryMsg, f"/{name}/joint_trajectory", self._trajectory_callback(index, positioner), 10
+                JointTrajectoryMsg,
+                f"/{name}/joint_trajectory",
+                self._trajectory_callback(index, positioner),
+                TRAJECTORY_WATCH_QOS,
             )
         self.create_subscription(PathStopMsg, PATH_STOP_TOPIC, self._on_path_stop, 10)
         self.pose_publisher = self.create_publisher(PoseStamped, "/part/pose", STATE_QOS)
@@ -96,7 +103,8 @@ class PartSimNode(Node):
             rest = AxisState(position - self.model.axis_bases[index], np.zeros(3), np.zeros(3))
             try:
                 trajectory = accept_message(msg, joints, stroke, self.get_clock().now().nanoseconds * 1e-9, rest)
-            except RejectedTrajectoryError:
+            except RejectedTrajectoryError as error:
+                self.get_logger().warning(f"simulated drives of {positioner.name}: trajectory rejected: {error}")
                 return
             self.drives.followers[index].follow(trajectory)
 
@@ -119,19 +127,33 @@ class PartSimNode(Node):
         stamps, positions, velocities, accelerations = (
             np.array(column) for column in zip(*self.tip_states, strict=True)
         )
-        start = seconds - elapsed
         heard = ~np.isnan(stamps)
-        age = np.where(heard, start - stamps, 0.0)
-        silence = np.array(
-            [
-                self.watchdog_clock.silence(name, stamp, start) if known else 0.0
-                for name, stamp, known in zip(self.names, stamps, heard, strict=True)
-            ]
-        )
-        tips, tip_velocities = self.drives.tips(
-            stamps, positions, velocities, accelerations, age, silence, start, self.model.axis_bases
-        )
+
+        def tips_at(t: float):
+            silence = np.array(
+                [
+                    self.watchdog_clock.silence(name, stamp, t) if known else 0.0
+                    for name, stamp, known in zip(self.names, stamps, heard, strict=True)
+                ]
+            )
+            age = np.where(heard, t - stamps, 0.0)
+            return self.drives.tips(
+                stamps, positions, velocities, accelerations, age, silence, t, self.model.axis_bases
+            )
+
+        tips, tip_velocities = tips_at(seconds - elapsed)
+        if elapsed > PAUSE * self.period and self.last_tips is not None:
+            # After a pause of this process the tips are where the drives are now: step the whole cell through the
+            # gap with each tip moving evenly from where it was before the pause.
+            tips, tip_velocities = self.last_tips, (tips_at(seconds)[0] - self.last_tips) / elapsed
+        for index, fired in enumerate(self.drives.fired):
+            if (fired is not None) != self.drives_alone[index]:
+                self.drives_alone[index] = fired is not None
+                on_own = "following its trajectory" if self.drives.followers[index].trajectory else "holding"
+                state = f"lost its driver, {on_own}" if fired is not None else "hears its driver again"
+                self.get_logger().warning(f"simulated drive of {self.names[index]} {state}")
         self.part.step(tips, tip_velocities, elapsed)
+        self.last_tips = tips + tip_velocities * elapsed
         stamp = now.to_msg()
         pose = PoseStamped(pose=pose_to_msg(self.part.state.pose))
         pose.header.stamp, pose.header.frame_id = stamp, "world"

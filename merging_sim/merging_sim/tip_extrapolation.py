@@ -4,7 +4,8 @@ Between reports a tip moves on with its reported velocity and acceleration. A dr
 driver for longer than its communication watchdog goes on by itself, as an interpolating drive with its
 trajectory buffered does: it follows its positioner's trajectory on its own clock and obeys the coordinated stops
 broadcast on the path-stop topic (the earliest standstill of all it has heard), so the axes of a dead driver and
-the live ones stand still at one point of the path. A drive with no trajectory holds where its watchdog fired.
+the live ones stand still at one point of the path. A drive with no trajectory makes its own quick stop (CiA 402
+quick-stop deceleration, here each axis' a_stop) from where its watchdog fired, and holds.
 """
 
 from __future__ import annotations
@@ -46,13 +47,16 @@ class DriveFollower:
 
 
 class SimulatedDrives:
-    """The drives of n tips; remembers where each drive's watchdog fired, so that a drive without a trajectory
-    holds there."""
+    """The drives of n tips, each axis with its quick-stop deceleration (n, 3) m/s^2; remembers where each drive's
+    watchdog fired, from where a drive without a trajectory makes its quick stop."""
 
-    def __init__(self, watchdog: DriveWatchdog, count: int):
+    def __init__(self, watchdog: DriveWatchdog, quick_stop: np.ndarray):
         self.watchdog = watchdog
+        self.quick_stop = np.asarray(quick_stop, dtype=float)
+        count = len(self.quick_stop)
         self.followers = [DriveFollower() for _ in range(count)]
-        self.fired: list[tuple[float, np.ndarray] | None] = [None] * count  # (report stamp, tip position)
+        # per drive: (report stamp, tip position m, tip velocity m/s) when its watchdog fired
+        self.fired: list[tuple[float, np.ndarray, np.ndarray] | None] = [None] * count
 
     def tips(
         self,
@@ -78,10 +82,14 @@ class SimulatedDrives:
                 self.fired[i] = None
                 continue
             if self.fired[i] is None or self.fired[i][0] != stamp:
-                self.fired[i] = (stamp, tips[i].copy())
+                self.fired[i] = (stamp, tips[i].copy(), tip_velocities[i].copy())
             own = self.followers[i].reference(now)
             if own is None:
-                tips[i], tip_velocities[i] = self.fired[i][1], np.zeros(3)
+                _, fired_position, fired_velocity = self.fired[i]
+                braking = np.minimum(silence[i] - watchdog.timeout, np.abs(fired_velocity) / self.quick_stop[i])
+                deceleration = -np.sign(fired_velocity) * self.quick_stop[i]
+                tips[i] = fired_position + fired_velocity * braking + deceleration * braking**2 / 2
+                tip_velocities[i] = fired_velocity + deceleration * braking
             else:
                 tips[i], tip_velocities[i] = bases[i] + own[0], own[1]
         return tips, tip_velocities

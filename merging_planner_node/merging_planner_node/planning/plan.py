@@ -128,7 +128,8 @@ class Plan:
     def knot_times(self, point_period: float) -> np.ndarray:
         """Trajectory point times (s): every segment's ends and jerk switches, and between them at most point_period
         apart, so that a driver's quintic interpolation never spans a jerk switch (a switch closer than
-        MIN_POINT_SPACING to another point is left inside its piece: a shorter piece would amplify rounding)."""
+        MIN_POINT_SPACING to another point is left inside its piece: a shorter piece would amplify rounding); in
+        whole nanoseconds."""
         pieces = []
         for segment in self.segments:
             bounds = [0.0]
@@ -139,7 +140,9 @@ class Plan:
             for low, high in itertools.pairwise(bounds):
                 count = int(np.ceil((high - low) / point_period)) + 1
                 pieces.append(segment.start_time + np.linspace(low, high, count))
-        return np.unique(np.concatenate(pieces))
+        # whole nanoseconds, as builtin_interfaces/Duration carries them: the drivers interpolate the points at
+        # exactly these times (a 0.5 ns shift of a point would move its spline's jerk by ~1e-5 relative)
+        return np.unique(np.round(np.concatenate(pieces) * 1e9) / 1e9)
 
     def sample_times(self, rate: float) -> np.ndarray:
         """Times covering every segment at >= rate Hz, both ends of each segment included."""
