@@ -7,8 +7,8 @@ import collections
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
-from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from trajectory_msgs.msg import JointTrajectoryPoint
@@ -24,9 +24,10 @@ from .backend import SimServoBackend
 from .faults import LAG_FACTOR, parse_fault
 from .joint_trajectory import AxisState, RejectedTrajectoryError
 from .messages import accept_message, seconds, stop_command
-from .path_stop import STOP_LEAD, StopCommand, StoppingClock, StopRamp, design_stop, trajectory_sampler
+from .path_stop import StopCommand, StoppingClock, StopRamp, design_stop, ramp_start_ns, trajectory_sampler
 from .supervision import SupervisionLimits, detect_fault
 
+EPOCH_NS = 1000 * 1_000_000_000
 MAX_LOOP_GAP = 0.25  # s: a longer stall of this process is not caught up by the simulated servo
 
 
@@ -51,9 +52,10 @@ class AxisDriverNode(Node):
         self.declare_parameter("internal_force_alarm", 1000.0)  # N of axis force beyond the planned one
         self.declare_parameter("fault", "")  # simulation only: stall|lag:<x|y|z>@<s after the trajectory start>
         self.positioner = self.get_parameter("positioner").value
-        # Times inside this driver are s after this epoch (a whole second of the clock at start-up): a reference
-        # computed at 1.8e9 s would be off by up to ~0.1 us, and its jerk over a loop period by ~2e-5 relative.
-        self.epoch_ns = self.get_clock().now().nanoseconds // 1_000_000_000 * 1_000_000_000
+        # Times inside this driver are s after this epoch (the clock at start-up, down to 1000 s, so that drivers
+        # share it): a reference computed at 1.8e9 s would be off by up to ~0.1 us, its jerk over a loop period by
+        # ~2e-5 relative; after the epoch, by ~1e-13 s.
+        self.epoch_ns = self.get_clock().now().nanoseconds // EPOCH_NS * EPOCH_NS
         model = load_model(self.get_parameter("system_file").value)
         names = [p.name for p in model.positioners]
         index = names.index(self.positioner)
@@ -248,11 +250,13 @@ class AxisDriverNode(Node):
         self._publish(clock_now.to_msg(), now, reference, measured, axis_force)
 
     def _request_stop(self, now: float, clock_now, reason: str) -> None:
-        """Design the shortest stop within every known axis' e-stop limits, STOP_LEAD from now; announce, follow."""
+        """Design the shortest stop within every known axis' e-stop limits, to begin at ramp_start_ns (STOP_LEAD
+        from now, on the common grid); announce it and follow it."""
         if self.clock.command is not None:
             return
+        start_ns = ramp_start_ns(clock_now.nanoseconds)
         sample, a_stop, j_stop = self._stop_sampler(self.trajectory)
-        ramp = design_stop(now + STOP_LEAD, sample, a_stop, j_stop)
+        ramp = design_stop((start_ns - self.epoch_ns) * 1e-9, sample, a_stop, j_stop)
         msg = PathStopMsg(
             origin=self.get_fully_qualified_name(),
             reason=reason,
@@ -260,7 +264,7 @@ class AxisDriverNode(Node):
             path_deceleration=ramp.deceleration,
             path_jerk=ramp.jerk,
         )
-        msg.header.stamp = (clock_now + Duration(nanoseconds=round(STOP_LEAD * 1e9))).to_msg()
+        msg.header.stamp = Time(nanoseconds=start_ns).to_msg()
         self.stop_publisher.publish(msg)
         start = seconds(msg.header.stamp, self.epoch_ns)
         command = StopCommand(StopRamp(start, ramp.deceleration, ramp.jerk), msg.origin, reason)

@@ -24,9 +24,12 @@ import ruckig
 from merging_planner_node.planning.time_scaling import JerkPhases
 from merging_planner_node.planning.trajectory_interpolation import sample_points
 
-# s from the detection to the start of the ramp: longer than designing it (~1 ms, <= 10 ms on a loaded core) and
-# delivering it, so every peer hears the stop before its ramp begins; one that is late joins it and must brake harder
+# s from the detection to the start of the ramp: longer than designing it (~1 ms, <= 10 ms on a loaded core),
+# delivering it and a loop period, so every peer hears the stop before its ramp begins (one that is late joins
+# it and must brake harder). Ramps start on a STOP_GRID of the common clock: drivers that detect a fault
+# independently within one grid interval design the same ramp from the same trajectories.
 STOP_LEAD = 0.015
+STOP_GRID_NS = 10_000_000
 # relative: a designed ramp stays this far inside a_stop and j_stop, room for drivers that join it a little late
 DESIGN_MARGIN = 1e-3
 JOIN_SCALES = (1.0 / (1.0 - DESIGN_MARGIN)) * 1.02 ** np.arange(
@@ -36,6 +39,7 @@ JOIN_CHECK_SAMPLES = 400  # samples of a join's clock rate checked for going bac
 DESIGN_RATE = 1000.0  # Hz at which a candidate ramp is checked against every axis' e-stop limits
 DESIGN_SAMPLES = 100  # at least this many samples per candidate ramp (a slow path stops within milliseconds)
 BOUNDARY_SIDE = 1e-9  # s: the peaks sit where kappa_ddot jumps; both sides are checked
+SAME_STANDSTILL = 1e-9  # s: standstills this close are the same (equal designs on clocks of other epochs)
 RESTING_SPEED = 1e-9  # m/s: an axis slower than this sets no bound on the ramp
 RESTING_RAMP = (1e3, 1e6)  # 1/s, 1/s^2: the ramp when nothing moves (it is over within ~0.1 ms)
 
@@ -256,7 +260,7 @@ class StoppingClock:
     def adopt(self, command: StopCommand, now: float) -> bool:
         """Follow command if its standstill is earlier than the current one's; True when adopted. now: the time of
         the next reference this driver computes (its previous one was on the current clock)."""
-        if self.command is not None and command.ramp.standstill >= self.command.ramp.standstill:
+        if self.command is not None and command.ramp.standstill >= self.command.ramp.standstill - SAME_STANDSTILL:
             return False
         own_ramp_started = self.ramp is not None and now > self.ramp.start
         if now <= command.ramp.start and not own_ramp_started:
@@ -268,3 +272,9 @@ class StoppingClock:
 
     def stopped(self, t: float) -> bool:
         return self.ramp is not None and t >= self.ramp.end_time
+
+
+def ramp_start_ns(detection_ns: int) -> int:
+    """The common-clock instant (ns) at which a stop detected at detection_ns begins: STOP_LEAD later, on the grid."""
+    earliest = detection_ns + round(STOP_LEAD * 1e9)
+    return -(-earliest // STOP_GRID_NS) * STOP_GRID_NS

@@ -9,6 +9,8 @@ from merging_axis_driver.joint_trajectory import AxisState, accept_trajectory
 from merging_axis_driver.path_stop import (
     DESIGN_MARGIN,
     JOIN_SCALES,
+    STOP_GRID_NS,
+    STOP_LEAD,
     StopCommand,
     StoppingClock,
     StopRamp,
@@ -16,6 +18,7 @@ from merging_axis_driver.path_stop import (
     join_ramp,
     minimum_stop_time,
     ramp_peaks,
+    ramp_start_ns,
     ruckig_ramp,
     trajectory_sampler,
 )
@@ -178,3 +181,15 @@ def test_fault_specifications():
     assert parse_fault("") is None
     with pytest.raises(ValueError, match="explode:z@1"):
         parse_fault("explode:z@1")
+
+
+@given(st.integers(0, 10**12), st.integers(0, 9_999_999))
+def test_stops_detected_within_one_grid_interval_begin_together(detection_ns, later):
+    """Drivers that detect independently within one grid interval of the ramp starts design the same ramp."""
+    start = ramp_start_ns(detection_ns)
+    assert (
+        start % STOP_GRID_NS == 0
+        and detection_ns + STOP_LEAD * 1e9 <= start < detection_ns + STOP_LEAD * 1e9 + STOP_GRID_NS
+    )
+    if ramp_start_ns(detection_ns + later) != start:
+        assert ramp_start_ns(detection_ns + later) == start + STOP_GRID_NS

@@ -56,6 +56,11 @@ def static_preload(model: SystemModel, rotation: np.ndarray) -> np.ndarray:
     return min_norm_axis_forces(structure_matrix(model, rotation), wrench).reshape(4, 3)
 
 
+MAX_STEP = 5e-3  # s, longest integration sub-step
+# rad of the stiffest mode per sub-step: semi-implicit Euler with the explicit damping term is stable well below ~1
+STABLE_PHASE = 0.3
+
+
 class CompliantPart:
     """Integrates the part (semi-implicit Euler, fixed step) under gravity and the four joint forces."""
 
@@ -65,6 +70,7 @@ class CompliantPart:
         self.damping = 2.0 * damping_ratio * np.sqrt(stiffness * model.part_mass / 4.0)
         self.state = PartState(initial.position.copy(), initial.rotation.as_matrix(), np.zeros(3), np.zeros(3))
         self.joint_forces = static_preload(model, self.state.rotation)
+        self.max_step = min(MAX_STEP, STABLE_PHASE / self.natural_frequency())  # s
 
     def ball_joints(self) -> tuple[np.ndarray, np.ndarray]:
         """(4, 3) world positions m and velocities m/s of the ball-joint centres on the part."""
@@ -77,9 +83,20 @@ class CompliantPart:
         preload = static_preload(self.model, self.state.rotation)
         return preload + self.stiffness * (tips - joints) + self.damping * (tip_velocities - joint_velocities)
 
-    def step(self, tips: np.ndarray, tip_velocities: np.ndarray, duration: float, max_step: float = 5e-3) -> None:
-        """Advance by duration s with the tips moving linearly at tip_velocities from tips."""
-        steps = max(1, int(np.ceil(duration / max_step)))
+    def natural_frequency(self) -> float:
+        """rad/s, the highest of the part's six modes on the joint springs (M^-1 K, K = k W W^T) at its attitude."""
+        structure = structure_matrix(self.model, self.state.rotation)[0]
+        inertia = self.state.rotation @ self.model.part_inertia @ self.state.rotation.T
+        mass = np.zeros((6, 6))
+        mass[:3, :3], mass[3:, 3:] = self.model.part_mass * np.eye(3), inertia
+        return float(
+            np.sqrt(np.linalg.eigvals(np.linalg.solve(mass, self.stiffness * structure @ structure.T)).real.max())
+        )
+
+    def step(self, tips: np.ndarray, tip_velocities: np.ndarray, duration: float) -> None:
+        """Advance by duration s with the tips moving linearly at tip_velocities from tips, in sub-steps short
+        enough for the stiffest mode (STABLE_PHASE rad of it each)."""
+        steps = max(1, int(np.ceil(duration / self.max_step)))
         h = duration / steps
         model, state = self.model, self.state
         for k in range(steps):

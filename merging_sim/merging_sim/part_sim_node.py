@@ -24,6 +24,7 @@ from .tip_extrapolation import DriveWatchdog, SimulatedDrives
 
 MAX_STEP_GAP = 30.0  # s: a longer stall of this process is not caught up (it would take seconds to integrate)
 PAUSE = 2.0  # loop periods: a longer step follows a pause of this process and is caught up through the gap
+RESUME_WAIT = 0.1  # s after a pause that the step waits for every driver's fresh report
 
 
 class PartSimNode(Node):
@@ -57,6 +58,7 @@ class PartSimNode(Node):
         self.watchdog_clock = WatchdogClock(self.period)
         self.last_step = None
         self.last_tips = None  # (4, 3) m, the tips at the end of the last step
+        self.resumed_at = None  # s: when this process resumed from a pause not yet caught up
         self.drives_alone = [False] * len(self.model.positioners)  # per positioner: its drives go on by themselves
         self.sequence = 0
         for index, (name, positioner) in enumerate(zip(self.names, self.model.positioners, strict=True)):
@@ -116,11 +118,17 @@ class PartSimNode(Node):
         for follower in self.drives.followers:
             follower.hear(command, now)
 
+    def _reports_fresh(self, seconds: float, stamps: np.ndarray) -> bool:
+        """After a pause: True once every driver has reported since this process resumed, or RESUME_WAIT later (a
+        dead driver never does; its drives go on by themselves)."""
+        if self.resumed_at is None:
+            self.resumed_at = seconds
+        return bool(np.all(stamps >= self.resumed_at - self.period)) or seconds - self.resumed_at > RESUME_WAIT
+
     def _step(self) -> None:
         now = self.get_clock().now()
         seconds = now.nanoseconds * 1e-9
         elapsed = self.period if self.last_step is None else min(max(seconds - self.last_step, 0.0), MAX_STEP_GAP)
-        self.last_step = seconds
         self.watchdog_clock.tick(seconds)
         # Each driver samples at its own instants: carry every measured tip state to the start of this step. A
         # pause of this machine is no lost driver: the drive watchdog counts this node's running time.
@@ -128,6 +136,10 @@ class PartSimNode(Node):
             np.array(column) for column in zip(*self.tip_states, strict=True)
         )
         heard = ~np.isnan(stamps)
+        paused = elapsed > PAUSE * self.period and self.last_tips is not None
+        if paused and not self._reports_fresh(seconds, stamps[heard]):
+            return  # after a pause of this process: wait (briefly) for the reports sent meanwhile
+        self.last_step, self.resumed_at = seconds, None
 
         def tips_at(t: float):
             silence = np.array(
@@ -142,16 +154,10 @@ class PartSimNode(Node):
             )
 
         tips, tip_velocities = tips_at(seconds - elapsed)
-        if elapsed > PAUSE * self.period and self.last_tips is not None:
-            # After a pause of this process the tips are where the drives are now: step the whole cell through the
-            # gap with each tip moving evenly from where it was before the pause.
+        if paused:
+            # The tips are where the drives are now: step the whole cell through the gap, each tip moving evenly
+            # from where it was before the pause.
             tips, tip_velocities = self.last_tips, (tips_at(seconds)[0] - self.last_tips) / elapsed
-        for index, fired in enumerate(self.drives.fired):
-            if (fired is not None) != self.drives_alone[index]:
-                self.drives_alone[index] = fired is not None
-                on_own = "following its trajectory" if self.drives.followers[index].trajectory else "holding"
-                state = f"lost its driver, {on_own}" if fired is not None else "hears its driver again"
-                self.get_logger().warning(f"simulated drive of {self.names[index]} {state}")
         self.part.step(tips, tip_velocities, elapsed)
         self.last_tips = tips + tip_velocities * elapsed
         stamp = now.to_msg()

@@ -106,7 +106,7 @@ class SCurveScaling:
         if v * j < a * a:  # the acceleration limit is not reached on the way to v
             a = math.sqrt(v * j)
         elif v / a - a / j < MIN_PHASE:  # too short a constant-acceleration phase: a slightly lower jerk removes it
-            j = a * a / v
+            j = min(a * a / v, j)  # never above the limit, also by rounding
         accel_time = v / a + a / j
         if v * accel_time < 1.0:
             peak_velocity, peak_acceleration = v, a
@@ -119,7 +119,7 @@ class SCurveScaling:
                 peak_velocity = (j / 4.0) ** (1.0 / 3.0)
                 peak_acceleration = math.sqrt(peak_velocity * j)
             elif peak_velocity / a - a / j < MIN_PHASE:  # as above: the pure-jerk profile that just reaches a
-                j = math.sqrt(2.0 * a**3)
+                j = min(math.sqrt(2.0 * a**3), j)
                 peak_velocity = a * a / j
         jerk_time = peak_acceleration / j
         constant_acceleration_time = peak_velocity / peak_acceleration - jerk_time

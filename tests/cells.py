@@ -1,0 +1,65 @@
+"""Random cells for property tests (hypothesis): ball-joint layouts off the rectangle, full inertia tensors with
+products of inertia, unequal slider masses, non-identity nominal poses, and poses around them."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+from merging_planner_node.planning.pose import Pose
+from merging_planner_node.planning.system_model import SystemModel, model_from_dict
+
+AXIS = {"v_max": 0.010, "a_max": 0.010, "j_max": 0.050, "a_stop": 0.050, "j_stop": 1.0}
+
+
+def _axis(mass: float, stroke: float, force: float) -> dict:
+    return {"slider_mass": mass, "stroke": [-stroke, stroke], "f_max": force, **AXIS}
+
+
+@st.composite
+def cells(draw, stroke: float = 0.3) -> SystemModel:
+    """A fuselage-like cell with every symmetry broken: joints jittered by up to 1 m (still well spread), an inertia
+    tensor rotated by a random attitude (products of inertia), each slider mass drawn separately, a nominal pose
+    off the world origin and rotated."""
+    unit = st.floats(-1.0, 1.0)
+    corners = np.array([[3.0, 1.5, -2.0], [3.0, -1.5, -2.0], [-3.0, -1.5, -2.0], [-3.0, 1.5, -2.0]])
+    joints = corners + np.array(draw(st.lists(st.tuples(unit, unit, unit), min_size=4, max_size=4)))
+    principal = np.array([draw(st.floats(1.5e4, 2.5e4)), draw(st.floats(3e4, 4e4)), draw(st.floats(3e4, 4e4))])
+    frame = Rotation.from_rotvec(np.array(draw(st.tuples(unit, unit, unit))) * 0.5).as_matrix()
+    inertia = frame @ np.diag(principal) @ frame.T
+    mass = draw(st.floats(2000.0, 8000.0))
+    nominal = Rotation.from_rotvec(np.array(draw(st.tuples(unit, unit, unit))) * 0.05)
+    positioners = []
+    for index, joint in enumerate(joints):
+        masses = [draw(st.floats(50.0, 800.0)) for _ in range(3)]
+        positioners.append(
+            {
+                "name": f"positioner_{index + 1}",
+                "ball_joint": joint.tolist(),
+                "axes": {
+                    "x": _axis(masses[0], stroke, 2e4),
+                    "y": _axis(masses[1], stroke, 2e4),
+                    "z": _axis(masses[2], stroke, 1e5),
+                },
+            }
+        )
+    return model_from_dict(
+        {
+            "part": {"mass": mass, "inertia": inertia.tolist()},
+            "gravity": [0.0, 0.0, -9.80665],
+            "nominal_pose": {
+                "position": (np.array(draw(st.tuples(unit, unit, unit))) * 0.5).tolist(),
+                "quaternion": nominal.as_quat().tolist(),
+            },
+            "positioners": positioners,
+        }
+    )
+
+
+@st.composite
+def poses_near(draw, model: SystemModel, offset: float = 0.03, angle: float = 0.01) -> Pose:
+    """A pose within offset m and angle rad (per rotation-vector component) of the cell's nominal pose."""
+    position = np.array(draw(st.tuples(*[st.floats(-offset, offset)] * 3)))
+    rotation = Rotation.from_rotvec(np.array(draw(st.tuples(*[st.floats(-angle, angle)] * 3))))
+    return Pose(model.nominal_position + position, rotation * model.nominal_rotation)
