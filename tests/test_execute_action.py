@@ -12,7 +12,7 @@ from merging_bringup.demo import MISALIGNMENT_DEG, MISALIGNMENT_MM, merge_reques
 from merging_bringup.merge_client import MergeClient
 from merging_bringup.processes import System
 from merging_interfaces.action import ExecuteMerge
-from merging_interfaces.msg import MergeStatus
+from merging_interfaces.msg import MergePlan, MergeStatus
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import default_model_path, load_model
 
@@ -63,9 +63,23 @@ def test_execute_reports_progress_and_succeeds(cell):
     assert max(f.status.position_error for f in feedback) < 1e-4  # the part follows the planned pose
 
 
-def test_cancel_brings_the_cell_to_a_path_consistent_stop(cell):
+def move_from_here(cell, dx: float):
+    """A merge request to the part's current measured attitude, dx m along x from where it is now (whatever an
+    earlier test left)."""
+    cell.wait_until(lambda: cell.part_pose is not None, 10.0, "the part pose")
+    here = cell.part_pose
     merge = merge_request("time_optimal", 0.0, 0.0).request
-    merge.target_pose.position.x = 0.02  # 20 mm away from where the first test left the part
+    target = merge.target_pose
+    target.position.x, target.position.y, target.position.z = (
+        float(v) for v in here.position + np.array([dx, 0.0, 0.0])
+    )
+    x, y, z, w = (float(v) for v in here.quaternion)
+    target.orientation.x, target.orientation.y, target.orientation.z, target.orientation.w = x, y, z, w
+    return merge, here.position[0]
+
+
+def test_cancel_brings_the_cell_to_a_path_consistent_stop(cell):
+    merge, start_x = move_from_here(cell, 0.02)
     feedback = []
     handle = send(cell, ExecuteMerge.Goal(request=merge), feedback)
     cell.wait_until(lambda: any(f.status.progress > 0.2 for f in feedback), 30.0, "20 % progress")
@@ -80,7 +94,7 @@ def test_cancel_brings_the_cell_to_a_path_consistent_stop(cell):
     position = cell.part_pose.position.copy()
     time.sleep(0.5)
     assert np.linalg.norm(cell.part_pose.position - position) < 1e-6  # standing still
-    assert 0.002 < position[0] < 0.018  # stopped on the way, not at either end
+    assert 0.002 < position[0] - start_x < 0.018  # stopped on the way, not at either end
 
 
 def test_repeated_merges_do_not_grow_memory_or_fail(cell):
@@ -101,3 +115,27 @@ def test_repeated_merges_do_not_grow_memory_or_fail(cell):
         merge_to(0.004 if k % 2 == 0 else 0.0)
     growth = {name: (process.memory_info().rss - before[name]) / 2**20 for name, process in processes.items()}
     assert max(growth.values()) < 20.0, growth
+
+
+def test_a_second_execution_during_a_merge_is_refused_busy_and_the_first_finishes(cell):
+    merge, _ = move_from_here(cell, 0.01)
+    feedback = []
+    handle = send(cell, ExecuteMerge.Goal(request=merge), feedback)
+    cell.wait_until(lambda: any(f.status.progress > 0.1 for f in feedback), 30.0, "10 % progress")
+    second = send(cell, ExecuteMerge.Goal(request=merge), [])
+    second_result = cell.on_spin_thread(second.get_result_async)
+    cell.wait_until(second_result.done, 30.0, "the second goal's result")
+    assert second_result.result().status == GoalStatus.STATUS_ABORTED
+    assert second_result.result().result.error_code == ExecuteMerge.Result.BUSY
+    assert "one merge at a time" in second_result.result().result.error_string
+    request = merge_request("time_optimal", 0.0, 0.0)
+    request.request = merge
+    busy = cell.plan_merge(request)
+    assert not busy.success and busy.error_code == MergePlan.BUSY and not busy.trajectories
+    request.request.execute = False
+    assert cell.plan_merge(request).success  # planning without execution still works
+    first = cell.on_spin_thread(handle.get_result_async)
+    cell.wait_until(first.done, 60.0, "the first merge's result")
+    result = first.result().result
+    assert result.error_code == ExecuteMerge.Result.SUCCESSFUL, result.error_string
+    assert result.position_error < 1e-4 and result.orientation_error < np.radians(0.001)

@@ -10,14 +10,16 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from merging_bringup.bag_reader import read_recording
-from merging_bringup.report import lost_messages, reference_peaks, stop_metrics
+from merging_bringup.report import lost_messages, stop_metrics
 from merging_planner_node.planning.system_model import default_model_path, load_model
+from tests.bag_checks import assert_reference_within_limits
 
 pytestmark = pytest.mark.system
 
 STOPS = {
     "stall:positioner_2_z@3s": "positioner_2_z: following error",
-    "lag:positioner_3_x@2s": "departs from the planned",  # the internal-force alarm; any axis may see it first
+    # the lagging axis' following error, or the internal-force alarm on whichever axis sees the mismatch first
+    "lag:positioner_3_x@2s": ("positioner_3_x: following error", "departs from the planned"),
     "kill:driver_positioner_2@3s": "heartbeat of positioner_2 missing",
     "silence:part_sim@3s": "ball-joint force feed missing",
 }
@@ -36,21 +38,14 @@ def run_demo(tmp_path, fault):
     return result, bag, read_recording(bag)
 
 
-def assert_reference_within_limits(recording, model):
-    """What the drivers executed, read back from the bag: v, a, jerk within the motion limits while following and
-    a, jerk within the e-stop limits while stopping, 1e-6 relative."""
-    peaks = reference_peaks(recording, model)
-    for name in ("velocity", "acceleration", "jerk", "stop_acceleration", "stop_jerk"):
-        assert getattr(peaks, name) <= 1.0 + 1e-6, peaks
-
-
 @pytest.mark.parametrize("fault", sorted(STOPS))
 def test_fault_ends_in_a_coordinated_stop_within_limits(tmp_path, fault):
     result, bag, recording = run_demo(tmp_path, fault)
     model = load_model(default_model_path())
     stop = stop_metrics(recording, model)
     assert stop is not None, result.stdout[-2000:]
-    assert STOPS[fault] in stop.reason
+    expected = STOPS[fault] if isinstance(STOPS[fault], tuple) else (STOPS[fault],)
+    assert any(text in stop.reason for text in expected), stop.reason
     if not fault.startswith("lag"):
         # every axis force stays within its limit during the stop. Not so for a lagging axis: its own loop (5 rad/s,
         # no feed-forward) keeps falling behind while the others brake within a_stop for ~0.27 s, so the mismatch

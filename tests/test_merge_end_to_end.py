@@ -16,6 +16,7 @@ from scipy.spatial.transform import Rotation
 from merging_bringup.bag_reader import read_recording
 from merging_bringup.report import executed_plan, planned_axis_forces
 from merging_planner_node.planning.system_model import default_model_path, load_model
+from tests.bag_checks import assert_reference_within_limits
 
 pytestmark = pytest.mark.system
 
@@ -47,6 +48,7 @@ def test_demo_merges_within_tolerance_and_exits_cleanly(merge_run):
     for log in logs.glob("*.log"):
         assert "terminate called" not in log.read_text(), log
     assert (bag / "report.md").exists() and (bag / "forces.png").exists()
+    assert_reference_within_limits(read_recording(bag), load_model(default_model_path()))
 
 
 def test_bag_is_read_by_rosbags_with_every_topic_decodable(merge_run):

@@ -57,8 +57,9 @@ def static_preload(model: SystemModel, rotation: np.ndarray) -> np.ndarray:
 
 
 MAX_STEP = 5e-3  # s, longest integration sub-step
-# rad of the stiffest mode per sub-step: semi-implicit Euler with the explicit damping term is stable well below ~1
-STABLE_PHASE = 0.3
+# rad of the stiffest mode per sub-step: semi-implicit Euler with the explicit damping term (damping ratio 0.7) is
+# stable below ~1
+STABLE_PHASE = 0.5
 
 
 class CompliantPart:
@@ -77,10 +78,10 @@ class CompliantPart:
         arms = lever_arms(self.model, self.state.rotation)[0]
         return arms + self.state.position, self.state.velocity + np.cross(self.state.angular_velocity, arms)
 
-    def forces(self, tips: np.ndarray, tip_velocities: np.ndarray) -> np.ndarray:
-        """(4, 3) force on the part at each joint for tip positions m and velocities m/s (world)."""
+    def forces(self, tips: np.ndarray, tip_velocities: np.ndarray, preload: np.ndarray) -> np.ndarray:
+        """(4, 3) force on the part at each joint for tip positions m and velocities m/s (world) and the static
+        preload (4, 3) N at the current attitude."""
         joints, joint_velocities = self.ball_joints()
-        preload = static_preload(self.model, self.state.rotation)
         return preload + self.stiffness * (tips - joints) + self.damping * (tip_velocities - joint_velocities)
 
     def natural_frequency(self) -> float:
@@ -99,8 +100,9 @@ class CompliantPart:
         steps = max(1, int(np.ceil(duration / self.max_step)))
         h = duration / steps
         model, state = self.model, self.state
+        preload = static_preload(model, state.rotation)  # the attitude changes by microradians within a step
         for k in range(steps):
-            forces = self.forces(tips + tip_velocities * (k * h), tip_velocities)
+            forces = self.forces(tips + tip_velocities * (k * h), tip_velocities, preload)
             arms = lever_arms(model, state.rotation)[0]
             inertia = state.rotation @ model.part_inertia @ state.rotation.T
             torque = np.cross(arms, forces).sum(axis=0) - np.cross(

@@ -23,7 +23,9 @@ from .part_dynamics import CompliantPart
 from .tip_extrapolation import DriveWatchdog, SimulatedDrives
 
 MAX_STEP_GAP = 30.0  # s: a longer stall of this process is not caught up (it would take seconds to integrate)
-PAUSE = 2.0  # loop periods: a longer step follows a pause of this process and is caught up through the gap
+# s: a longer step follows a pause of this process (SIGSTOP, a debugger), longer than the VM's own pauses of up
+# to ~0.1 s (after which the reports extrapolate well): it is caught up through the gap
+PAUSE = 0.2
 RESUME_WAIT = 0.1  # s after a pause that the step waits for every driver's fresh report
 
 
@@ -136,7 +138,7 @@ class PartSimNode(Node):
             np.array(column) for column in zip(*self.tip_states, strict=True)
         )
         heard = ~np.isnan(stamps)
-        paused = elapsed > PAUSE * self.period and self.last_tips is not None
+        paused = elapsed > PAUSE and self.last_tips is not None
         if paused and not self._reports_fresh(seconds, stamps[heard]):
             return  # after a pause of this process: wait (briefly) for the reports sent meanwhile
         self.last_step, self.resumed_at = seconds, None

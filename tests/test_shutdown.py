@@ -1,0 +1,95 @@
+"""Every node process exits 0 on SIGINT at any moment of its life, with no traceback and no log noise: at random
+instants of its start-up (imports, discovery), and with the whole cell running a merge, stopping or answering a
+service call."""
+
+import random
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from merging_bringup.demo import MISALIGNMENT_DEG, MISALIGNMENT_MM, merge_request
+from merging_bringup.merge_client import MergeClient
+from merging_bringup.processes import NodeProcess, System
+from merging_interfaces.msg import PathStop
+from merging_planner_node.planning.pose import Pose
+from merging_planner_node.planning.system_model import default_model_path, load_model
+
+pytestmark = pytest.mark.system
+
+INSTANTS = 30  # per node kind
+START_UP = 3.0  # s: the instants are drawn from the first seconds of the process
+CONCURRENT = 6  # processes started at once
+NOISE = ("Traceback", "terminate called", "Failed to publish log message", "never retrieved", "leaked")
+
+
+def node_commands(tmp_path):
+    system = ["-p", f"system_file:={default_model_path()}"]
+    return {
+        "planner": ["planner_node", "--ros-args", *system],
+        "driver": ["axis_driver_node", "--ros-args", *system, "-r", "__ns:=/positioner_1"],
+        "part_sim": ["part_sim_node", "--ros-args", *system],
+        "recorder": ["recorder_node", "--ros-args", "-p", f"bag_root:={tmp_path / 'bags'}"],
+    }
+
+
+def assert_clean(node: NodeProcess, code: int, when: str) -> None:
+    output = node.output()
+    assert code == 0, f"{node.name} exited {code} after SIGINT {when}:\n{output[-2000:]}"
+    for noise in NOISE:
+        assert noise not in output, f"{node.name}, SIGINT {when}: {noise!r} in\n{output[-2000:]}"
+
+
+@pytest.mark.parametrize("kind", ["planner", "driver", "part_sim", "recorder"])
+def test_sigint_at_random_instants_of_start_up_exits_cleanly(tmp_path, kind):
+    rng = random.Random(kind)  # reproducible instants, different per kind
+    instants = sorted(rng.uniform(0.0, START_UP) for _ in range(INSTANTS))
+    command = node_commands(tmp_path)[kind]
+    for first in range(0, INSTANTS, CONCURRENT):
+        batch = instants[first : first + CONCURRENT]
+        nodes = [NodeProcess(f"{kind}_{first + k}", command, tmp_path) for k in range(len(batch))]
+        started = time.monotonic()
+        for node in nodes:
+            node.start()
+        for node, instant in zip(nodes, batch, strict=True):
+            time.sleep(max(0.0, started + instant - time.monotonic()))
+            node.process.send_signal(signal.SIGINT)
+        for node, instant in zip(nodes, batch, strict=True):
+            assert_clean(node, node.stop(timeout=30.0), f"{instant:.3f} s after start")
+
+
+@pytest.mark.parametrize("moment", ["mid-merge", "during a stop", "during a service call"])
+def test_sigint_to_a_running_cell_exits_every_node_cleanly(tmp_path, moment):
+    model = load_model(default_model_path())
+    initial = Pose.from_xyz_angles(np.array(MISALIGNMENT_MM) * 1e-3, np.radians(MISALIGNMENT_DEG))
+    system = System(model, str(default_model_path()), initial, tmp_path, "shutdown", tmp_path)
+    system.start()
+    client = MergeClient("shutdown_test")
+    try:
+        client.wait_ready([p.name for p in model.positioners])
+        plan = client.plan_merge(merge_request("time_optimal", 0.005, 0.002))
+        assert plan.success, plan.message
+        start = plan.start_time.sec + plan.start_time.nanosec * 1e-9
+        client.wait_until(lambda: client.now() > start + 1.0, 30.0, "the merge under way")
+        if moment == "during a stop":
+            publisher = client.node.create_publisher(PathStop, "/merging/path_stop", 10)
+
+            def request_stop() -> bool:
+                """A stop request, repeated until the drivers announce the stop they designed."""
+                publisher.publish(PathStop(origin="shutdown_test", reason="operator stop"))
+                return client.path_stop is not None
+
+            client.wait_until(request_stop, 10.0, "the drivers' stop")
+            time.sleep(0.1)  # inside the ramp
+        elif moment == "during a service call":
+            request = merge_request("time_optimal", 0.0, 0.0)
+            request.request.execute = False
+            client.plan_client.call_async(request)  # the planner is answering it (about 0.1 s) when SIGINT comes
+        for node in system.nodes:
+            node.process.send_signal(signal.SIGINT)
+    finally:
+        client.close()
+        codes = system.stop()
+    for node in system.nodes:
+        assert_clean(node, codes[node.name], moment)
