@@ -48,7 +48,9 @@ def test_sigint_at_random_instants_of_start_up_exits_cleanly(tmp_path, kind):
     command = node_commands(tmp_path)[kind]
     for first in range(0, INSTANTS, CONCURRENT):
         batch = instants[first : first + CONCURRENT]
-        nodes = [NodeProcess(f"{kind}_{first + k}", command, tmp_path) for k in range(len(batch))]
+        # recorders started in the same second need their own bag names
+        own = (lambda k: ["-p", f"run_name:=run_{k}"]) if kind == "recorder" else (lambda k: [])
+        nodes = [NodeProcess(f"{kind}_{first + k}", command + own(first + k), tmp_path) for k in range(len(batch))]
         started = time.monotonic()
         for node in nodes:
             node.start()

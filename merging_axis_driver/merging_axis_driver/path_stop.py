@@ -37,6 +37,7 @@ JOIN_SCALES = (1.0 / (1.0 - DESIGN_MARGIN)) * 1.02 ** np.arange(
 )  # a join's limits over the ramp's, tried in turn
 JOIN_CHECK_SAMPLES = 400  # samples of a join's clock rate checked for going backwards
 DESIGN_RATE = 1000.0  # Hz at which a candidate ramp is checked against every axis' e-stop limits
+DESIGN_PASSES = 4  # at most this many bounds and this many checks per design
 DESIGN_SAMPLES = 100  # at least this many samples per candidate ramp (a slow path stops within milliseconds)
 BOUNDARY_SIDE = 1e-9  # s: the peaks sit where kappa_ddot jumps; both sides are checked
 SAME_STANDSTILL = 1e-9  # s: standstills this close are the same (equal designs on clocks of other epochs)
@@ -171,10 +172,11 @@ def ramp_peaks(ramp: StopRamp, sample: TrajectorySampler, rate: float = DESIGN_R
 
 
 def design_stop(start: float, sample: TrajectorySampler, a_stop: np.ndarray, j_stop: np.ndarray) -> StopRamp:
-    """The shortest StopRamp from start whose every axis stays within (1 - DESIGN_MARGIN) a_stop and j_stop (k,):
-    at constant speed the bounds a_stop / |v| and j_stop / |v| of the fastest axis; where the trajectories accelerate,
-    lowered by their own peak accelerations and jerks over the ramp (conservative by up to ~25 % in duration;
-    bisection if that bound fails the check)."""
+    """The shortest StopRamp from start whose every axis stays within (1 - DESIGN_MARGIN) a_stop and j_stop (k,),
+    in a bounded number of evaluations (it runs in a control loop that shares a core with its peers): at constant
+    speed the bounds a_stop / |v| and j_stop / |v| of the fastest axis; where the trajectories accelerate, lowered
+    by their own peak accelerations and jerks over the window the ramp spans (conservative by up to ~2 x in
+    duration while the trajectory brakes); checked on the ramp, and scaled down if the check fails."""
     speed = np.abs(sample(np.array([start]))[0][0])
     moving = speed > RESTING_SPEED
     if not moving.any():
@@ -182,37 +184,28 @@ def design_stop(start: float, sample: TrajectorySampler, a_stop: np.ndarray, j_s
     deceleration = float(np.min(a_stop[moving] / speed[moving]))
     jerk = float(np.min(j_stop[moving] / speed[moving]))
     a_bound, j_bound = a_stop * (1.0 - DESIGN_MARGIN), j_stop * (1.0 - DESIGN_MARGIN)
-
-    def feasible(scale_a: float, scale_j: float) -> bool:
-        peak_a, peak_j = ramp_peaks(StopRamp(start, deceleration * scale_a, jerk * scale_j), sample)
-        return bool(np.all(peak_a <= a_bound) and np.all(peak_j <= j_bound))
-
-    def largest(test, low: float, high: float) -> float:
-        """The largest feasible value in [low, high], low feasible (bisection to 0.3 % of high)."""
-        for _ in range(8):
-            middle = 0.5 * (low + high)
-            low, high = (middle, high) if test(middle) else (low, middle)
-        return low
-
-    top = 1.0 - DESIGN_MARGIN
-    # One pass, fast enough for a loaded control core: bounds from the trajectories' own peaks over the window the
-    # ramp can span (exact at constant speed; conservative where they accelerate), checked once.
-    window = 2.0 * (1.0 / deceleration + deceleration / jerk)
-    velocity, acceleration, own_jerk = (
-        np.abs(x).max(axis=0) for x in sample(start + np.linspace(0.0, window, DESIGN_SAMPLES + 1))
-    )
-    moving = velocity > RESTING_SPEED
-    bounded_a = float(np.min((a_bound - acceleration)[moving] / velocity[moving]))
-    bounded_j = float(np.min((j_bound - own_jerk - 3.0 * acceleration * bounded_a)[moving] / velocity[moving]))
-    if bounded_a > 0.0 and bounded_j > 0.0:
-        ramp = StopRamp(start, min(bounded_a, deceleration * top), min(bounded_j, jerk * top))
-        if ramp.duration <= window and feasible(ramp.deceleration / deceleration, ramp.jerk / jerk):
-            return ramp
-    both = top / 4.0
-    while not feasible(both, both):
-        both /= 4.0
-    both = largest(lambda scale: feasible(scale, scale), both, top)
-    return StopRamp(start, deceleration * both, jerk * both)
+    ramp = StopRamp(start, deceleration * (1.0 - DESIGN_MARGIN), jerk * (1.0 - DESIGN_MARGIN))
+    for _ in range(DESIGN_PASSES):
+        window = 2.0 * ramp.duration
+        velocity, acceleration, own_jerk = (
+            np.abs(x).max(axis=0) for x in sample(start + np.linspace(0.0, window, DESIGN_SAMPLES + 1))
+        )
+        moving = velocity > RESTING_SPEED
+        bounded_a = float(np.min((a_bound - acceleration)[moving] / velocity[moving]))
+        # the cross term 3 q'' kappa kappa_dot takes at most half of what the jerk bound leaves
+        with np.errstate(divide="ignore"):
+            bounded_a = min(bounded_a, float(np.min(0.5 * (j_bound - own_jerk) / (3.0 * acceleration))))
+        bounded_a = max(bounded_a, RESTING_SPEED)  # an e-stop limit no above the motion limit stops very slowly
+        bounded_j = float(np.min((j_bound - own_jerk - 3.0 * acceleration * bounded_a)[moving] / velocity[moving]))
+        ramp = StopRamp(start, min(bounded_a, ramp.deceleration), min(bounded_j, ramp.jerk))
+        if ramp.duration <= window:
+            break
+    for _ in range(DESIGN_PASSES):
+        peak_a, peak_j = ramp_peaks(ramp, sample)
+        if np.all(peak_a <= a_bound) and np.all(peak_j <= j_bound):
+            break
+        ramp = StopRamp(start, ramp.deceleration * 0.8, ramp.jerk * 0.8)
+    return ramp
 
 
 def minimum_stop_time(velocity: float, acceleration: float, a_stop: float, j_stop: float) -> float:

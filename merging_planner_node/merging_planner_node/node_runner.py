@@ -10,7 +10,7 @@ import time
 from collections.abc import Callable
 
 import rclpy
-from rclpy.executors import Executor
+from rclpy.executors import Executor, MultiThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -19,20 +19,45 @@ from . import process_signals
 
 UNTAKEABLE_MESSAGE = "Unable to convert call argument"  # rclpy could not convert a received message (ros2/rclpy#848)
 SPIN_TIMEOUT = 0.1  # s: a spin loop checks for shutdown at least this often
+FINISH_WAIT = 10.0  # s a GracefulNode's long-running callbacks get to end after a stop signal
+
+
+class GracefulNode(Node):
+    """A node with long-running callbacks (a merge's supervision): asked to finish, they end early; run_node keeps
+    the executor spinning until they have, so that what they still publish (an action's result) goes out."""
+
+    def request_finish(self) -> None:
+        """Ask the long-running callbacks to end."""
+
+    def finished(self) -> bool:
+        """True when no callback of this node is running."""
+        return True
+
+
+class DrainingMultiThreadedExecutor(MultiThreadedExecutor):
+    """rclpy 7.1's MultiThreadedExecutor.shutdown() does not wait for the callbacks already handed to its threads;
+    they then trigger its destroyed guard condition or use a destroyed node ("cannot use Destroyable because
+    destruction was requested"). This one waits for them first."""
+
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        self._executor.shutdown(wait=True)  # first, while the guard condition they trigger at their end exists
+        return super().shutdown(timeout_sec)
 
 
 def run_node(make_node: Callable[[], Node], args=None, make_executor: Callable[[], Executor] = EventsExecutor) -> None:
-    """Spin the node until SIGINT or SIGTERM, then stop the executor, destroy the node and shut rclpy down, in
-    that order (exit code 0 at any moment of the process's life; see process_signals).
+    """Spin the node until SIGINT or SIGTERM, then let its long-running callbacks finish (GracefulNode), stop the
+    executor, destroy the node and shut rclpy down, in that order (exit code 0 at any moment of the process's
+    life; see process_signals).
 
     rclpy's own signal handlers are not installed: they shut the context down under the spinning executor, whose
-    next spin_once then fails to create its timeout timer. A node's destroy_node() first ends its own threads and
-    long-running callbacks. A message that rclpy fails to convert is dropped and logged instead of ending the
-    process. The objects of start-up are frozen out of garbage collection, so a full collection pauses the process
-    for ~0.01 ms instead of ~14 ms (measured with a driver's imports): a control loop must not stall on them.
+    next spin_once then fails to create its timeout timer. A node's destroy_node() first ends its own threads. A
+    message that rclpy fails to convert is dropped and logged instead of ending the process. The objects of
+    start-up are frozen out of garbage collection, so a full collection pauses the process for ~0.01 ms instead of
+    ~14 ms (measured with a driver's imports): a control loop must not stall on them.
     """
     process_signals.install()
     if process_signals.stop_requested.is_set():
+        process_signals.ignore_further()
         return
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = executor = None
@@ -42,18 +67,29 @@ def run_node(make_node: Callable[[], Node], args=None, make_executor: Callable[[
         executor = make_executor()
         executor.add_node(node)
         while not process_signals.stop_requested.is_set():
-            try:
-                executor.spin_once(timeout_sec=SPIN_TIMEOUT)
-            except RuntimeError as error:
-                if UNTAKEABLE_MESSAGE not in str(error):
-                    raise
-                node.get_logger().error(f"dropped a received message rclpy could not convert: {error}")
+            _spin_once(executor, node)
+        if isinstance(node, GracefulNode):
+            node.request_finish()
+            deadline = time.monotonic() + FINISH_WAIT
+            while not node.finished() and time.monotonic() < deadline:
+                _spin_once(executor, node)
+            _spin_once(executor, node)  # what the finished callbacks left to publish
     finally:
         if executor is not None:
             executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        process_signals.ignore_further()
+
+
+def _spin_once(executor: Executor, node: Node) -> None:
+    try:
+        executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+    except RuntimeError as error:
+        if UNTAKEABLE_MESSAGE not in str(error):
+            raise
+        node.get_logger().error(f"dropped a received message rclpy could not convert: {error}")
 
 
 def poll_until(condition: Callable[[], object], timeout: float, interval: float):

@@ -12,8 +12,6 @@ from geometry_msgs.msg import Pose as PoseMsg
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import MultiThreadedExecutor
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory
 
@@ -21,7 +19,7 @@ from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import BallJointForces, MergePlan, MergeStatus, PathStop, PlanMergeEvent
 from merging_interfaces.srv import PlanMerge
 
-from .node_runner import poll_until, run_node
+from .node_runner import DrainingMultiThreadedExecutor, GracefulNode, poll_until, run_node
 from .planning.errors import ErrorCode, PlanningError
 from .planning.planner import VerifiedPlan, plan_merge
 from .planning.pose import Pose
@@ -37,12 +35,11 @@ GOAL_SETTLE = 0.5  # s after the planned end (or a stop) before the result
 GOAL_POSITION, GOAL_ORIENTATION = 1e-4, np.radians(0.001)  # m, rad: the merge's goal tolerance
 CONNECT_WAIT = 5.0  # s a request waits for the part pose and the drivers (discovery after a start takes seconds)
 POLL_INTERVAL = 0.01  # s; the subscriptions' callbacks run on the executor's other threads
-SHUTDOWN_WAIT = 10.0  # s destroy_node waits for callbacks in flight (a plan takes < 1 s)
 RESULT_KEPT = 60.0  # s a finished goal's result stays fetchable (rclpy keeps each plan 900 s by default)
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
-class PlannerNode(Node):
+class PlannerNode(GracefulNode):
     def __init__(self):
         super().__init__("merging_planner")
         self.declare_parameter("system_file", str(default_model_path()))
@@ -57,10 +54,10 @@ class PlannerNode(Node):
         # One merge at a time: an execution is refused with BUSY until the running one has ended (s, node clock).
         self._schedule_lock = threading.Lock()
         self._busy_until = 0.0
-        # Shutdown: long-running callbacks end early, and destroy_node waits for every callback in flight.
+        # Shutdown: long-running callbacks end early; run_node spins until no callback is in flight.
         self._closing = threading.Event()
         self._in_flight = 0
-        self._in_flight_changed = threading.Condition()
+        self._in_flight_lock = threading.Lock()
         self.trajectory_publishers = [
             self.create_publisher(JointTrajectory, f"/{p.name}/joint_trajectory", TRAJECTORY_QOS)
             for p in self.model.positioners
@@ -99,14 +96,13 @@ class PlannerNode(Node):
 
     @contextlib.contextmanager
     def _callback_in_flight(self):
-        with self._in_flight_changed:
+        with self._in_flight_lock:
             self._in_flight += 1
         try:
             yield
         finally:
-            with self._in_flight_changed:
+            with self._in_flight_lock:
                 self._in_flight -= 1
-                self._in_flight_changed.notify_all()
 
     def _wait(self, condition, timeout: float):
         """poll_until that gives up as soon as the node is shutting down."""
@@ -291,11 +287,12 @@ class PlannerNode(Node):
         status.peak_internal_force = self._peak_internal_force
         return feedback
 
-    def destroy_node(self):
+    def request_finish(self) -> None:
         self._closing.set()
-        with self._in_flight_changed:
-            self._in_flight_changed.wait_for(lambda: self._in_flight == 0, SHUTDOWN_WAIT)
-        return super().destroy_node()
+
+    def finished(self) -> bool:
+        with self._in_flight_lock:
+            return self._in_flight == 0
 
 
 def _seconds(stamp) -> float:
@@ -303,7 +300,7 @@ def _seconds(stamp) -> float:
 
 
 def main(args=None):
-    run_node(PlannerNode, args, lambda: MultiThreadedExecutor(num_threads=3))
+    run_node(PlannerNode, args, lambda: DrainingMultiThreadedExecutor(num_threads=3))
 
 
 if __name__ == "__main__":

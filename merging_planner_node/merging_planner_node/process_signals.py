@@ -26,6 +26,13 @@ def install() -> None:
     signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
 
 
+def ignore_further() -> None:
+    """Once the node is shut down: later SIGINT/SIGTERM are ignored. Python restores the default handlers of the
+    ones it installed while finalizing, and an impatient second Ctrl-C would then kill the process (exit -2)."""
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, signal.SIG_IGN)
+
+
 def block_stop_signals() -> None:
     """For a launcher's preexec_fn: the child starts with SIGINT/SIGTERM pending instead of delivered."""
     signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)

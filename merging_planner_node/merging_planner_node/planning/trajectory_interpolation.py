@@ -9,18 +9,20 @@ import numpy as np
 
 def quintic_hermite(p0, v0, a0, p1, v1, a1, duration, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Position, velocity, acceleration and jerk at t in [0, duration] of the quintic through the end states
-    (p, v, a) at 0 and duration; every argument broadcasts (duration and t: shape (n,) or scalars, states (n, k))."""
-    h = np.asarray(duration, dtype=float)
-    t = np.asarray(t, dtype=float)
-    if h.ndim:
-        h, t = h[..., None], t[..., None]
-    c3 = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h**2) / (2 * h**3)
-    c4 = (30 * (p0 - p1) + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h**2) / (2 * h**4)
-    c5 = (12 * (p1 - p0) - 6 * (v1 + v0) * h - (a0 - a1) * h**2) / (2 * h**5)
-    position = p0 + v0 * t + a0 / 2 * t**2 + c3 * t**3 + c4 * t**4 + c5 * t**5
-    velocity = v0 + a0 * t + 3 * c3 * t**2 + 4 * c4 * t**3 + 5 * c5 * t**4
-    acceleration = a0 + 6 * c3 * t + 12 * c4 * t**2 + 20 * c5 * t**3
-    jerk = 6 * c3 + 24 * c4 * t + 60 * c5 * t**2
+    (p, v, a) at 0 and duration; every argument broadcasts (duration and t: shape (n,) or scalars, states (n, k)).
+    Scalar times stay Python floats: a driver's loop calls this every period."""
+    if np.ndim(duration):
+        h, t = np.asarray(duration, dtype=float)[..., None], np.asarray(t, dtype=float)[..., None]
+    else:
+        h, t = float(duration), float(t)
+    h2 = h * h
+    c3 = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h2) / (2 * h2 * h)
+    c4 = (30 * (p0 - p1) + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h2) / (2 * h2 * h2)
+    c5 = (12 * (p1 - p0) - 6 * (v1 + v0) * h - (a0 - a1) * h2) / (2 * h2 * h2 * h)
+    position = p0 + t * (v0 + t * (a0 / 2 + t * (c3 + t * (c4 + t * c5))))
+    velocity = v0 + t * (a0 + t * (3 * c3 + t * (4 * c4 + t * 5 * c5)))
+    acceleration = a0 + t * (6 * c3 + t * (12 * c4 + t * 20 * c5))
+    jerk = 6 * c3 + t * (24 * c4 + t * 60 * c5)
     return position, velocity, acceleration, jerk
 
 
