@@ -11,7 +11,7 @@ import numpy as np
 from .planning.errors import PlanningError
 from .planning.plan_export import summary_text, to_csv, to_json
 from .planning.planner import PROFILES, MergeSpec, plan_merge
-from .planning.pose import parse_mm_zxz_deg, parse_si_quaternion
+from .planning.pose import Pose, parse_mm_zxz_deg, parse_si_quaternion
 from .planning.system_model import ConfigError, default_model_path, load_model
 
 
@@ -36,8 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
         "in m and a unit quaternion QX,QY,QZ,QW. Output files are SI (m, m/s, m/s^2, N).",
     )
     parser.add_argument("--config", type=Path, help="system YAML (default: the shipped fuselage_section.yaml)")
-    parser.add_argument("--initial", default="0,0,0,0,0,0", help="X,Y,Z mm,PSI,THETA,PHI deg (default nominal pose)")
-    parser.add_argument("--target", default="0,0,0,0,0,0", help="X,Y,Z mm,PSI,THETA,PHI deg (default nominal pose)")
+    parser.add_argument("--initial", help="X,Y,Z mm,PSI,THETA,PHI deg (default: the cell's nominal pose)")
+    parser.add_argument("--target", help="X,Y,Z mm,PSI,THETA,PHI deg (default: the cell's nominal pose)")
     parser.add_argument("--si", action="store_true", help="--initial/--target are X,Y,Z m,QX,QY,QZ,QW")
     parser.add_argument("--profile", choices=PROFILES, default="time_optimal")
     parser.add_argument("--duration", type=float, default=0.0, help="alignment duration in s (0 = shortest feasible)")
@@ -73,9 +73,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         model = load_model(args.config or default_model_path())
         parse = parse_si_quaternion if args.si else parse_mm_zxz_deg
+        nominal = Pose(model.nominal_position, model.nominal_rotation)
         spec = MergeSpec(
-            initial=parse(args.initial, "--initial"),
-            target=parse(args.target, "--target"),
+            initial=nominal if args.initial is None else parse(args.initial, "--initial"),
+            target=nominal if args.target is None else parse(args.target, "--target"),
             profile=args.profile,
             duration=args.duration,
             standoff_distance=args.standoff * 1e-3,

@@ -58,3 +58,19 @@ def test_bad_config_exits_non_zero(tmp_path, capsys):
 
 def test_negative_values_and_axes_are_taken_as_values(tmp_path):
     assert main(["--initial", "-5,0,0,0,0,0", "--docking-axis", "-x", "--standoff", "5"]) == 0
+
+
+def test_the_default_target_is_the_cells_nominal_pose(tmp_path, config_path):
+    """On a cell whose nominal pose is not the world origin, the default target is that pose: every axis ends at 0."""
+    import yaml
+
+    data = yaml.safe_load(config_path.read_text())
+    data["nominal_pose"] = {"position": [0.01, -0.005, 0.002], "quaternion": [0.0, 0.0, 0.0087265, 0.9999619]}
+    config = tmp_path / "cell.yaml"
+    config.write_text(yaml.safe_dump(data))
+    output = tmp_path / "plan.csv"
+    assert main(["--config", str(config), "--initial", "30,-5,2,1,0,0", "--output", str(output)]) == 0
+    with output.open() as handle:
+        rows = list(csv.reader(handle))
+    positions = [float(v) for k, v in enumerate(rows[-1]) if rows[0][k].endswith("_pos")]
+    assert max(abs(v) for v in positions) < 1e-9

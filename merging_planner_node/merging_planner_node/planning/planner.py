@@ -86,17 +86,24 @@ def _check_static_forces(model: SystemModel, static: np.ndarray, limits: np.ndar
         )
 
 
-def _check_stroke(model: SystemModel, path: GeodesicPath, samples: int = 257) -> None:
-    positions = path.axis_derivatives(np.linspace(0.0, 1.0, samples)).position
+def _check_stroke(model: SystemModel, path: GeodesicPath, phase: str, samples: int = 257) -> None:
+    s = np.linspace(0.0, 1.0, samples)
+    positions = path.axis_derivatives(s).position
     low, high = model.axis_limit("stroke_min"), model.axis_limit("stroke_max")
     for bound, side in ((low, "below"), (high, "above")):
         excess = (bound - positions) if side == "below" else (positions - bound)
         sample, axis = np.unravel_index(np.argmax(excess), excess.shape)
         if excess[sample, axis] > 0.0:
+            ends_inside = excess[0, axis] <= 0.0 and excess[-1, axis] <= 0.0
+            where = {0: "at the start", samples - 1: "at the end"}.get(
+                int(sample),
+                f"at s = {s[sample]:.3f} along the path"
+                + (" (both its ends are within the stroke)" if ends_inside else ""),
+            )
             raise PlanningError(
                 ErrorCode.OUT_OF_STROKE,
                 f"{model.joint_names[axis]} would reach {positions[sample, axis] * 1e3:.3f} mm, {side} its stroke "
-                f"limit {bound[axis] * 1e3:.3f} mm (axis coordinate, 0 = nominal pose)",
+                f"limit {bound[axis] * 1e3:.3f} mm (axis coordinate, 0 = nominal pose), {where} of the {phase} phase",
             )
 
 
@@ -255,7 +262,7 @@ def plan_merge(
     segments = []
     start = 0.0
     if np.linalg.norm(alignment.translation) > ZERO_MOTION or np.linalg.norm(alignment.rotation_vector) > ZERO_MOTION:
-        _check_stroke(model, alignment)
+        _check_stroke(model, alignment, "align")
         segments.append(PlanSegment("align", alignment, _alignment_scaling(model, alignment, spec), start))
         start = segments[-1].end_time
     elif spec.duration > 0.0:
@@ -264,7 +271,7 @@ def plan_merge(
         )
     if docking_axis is not None:
         docking = GeodesicPath(model, standoff, spec.target)
-        _check_stroke(model, docking)
+        _check_stroke(model, docking, "dock")
         cap = spec.creep_speed / spec.standoff_distance
         segments.append(PlanSegment("dock", docking, time_optimal_scaling(model, docking, velocity_cap=cap), start))
     if not segments:
