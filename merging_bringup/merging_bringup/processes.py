@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import os
 import signal
 import subprocess
@@ -33,23 +32,17 @@ class NodeProcess:
     command: list[str]
     log_dir: Path
     cpus: set[int] | None = None  # CPU affinity of every thread of the process; None inherits this process's
-    # SCHED_FIFO priority (1-99) of the process from its first instruction, so that every thread it creates (the
-    # executor, the DDS threads, the control loop) inherits it; 0: normal scheduling. Needs root or CAP_SYS_NICE.
-    priority: int = 0
     process: subprocess.Popen | None = None
     returncode: int | None = None
 
     def start(self) -> None:
         self.log = (self.log_dir / f"{self.name}.log").open("w")
-        cpus, priority = self.cpus, self.priority
+        cpus = self.cpus
 
         def prepare_child() -> None:
             block_stop_signals()
             if cpus is not None:
                 os.sched_setaffinity(0, cpus)
-            if priority > 0:  # without permission the node warns when its loop cannot get real-time priority
-                with contextlib.suppress(PermissionError):
-                    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
 
         self.process = subprocess.Popen(
             self.command, stdout=self.log, stderr=subprocess.STDOUT, env=os.environ.copy(), preexec_fn=prepare_child
@@ -109,7 +102,6 @@ class System:
                 ["part_sim_node", "--ros-args", *system, "-p", f"initial_pose:={pose}", "-p", "realtime_priority:=40"],
                 self.log_dir,
                 control_cpus,
-                priority=40,
             )
         )
         for positioner, position in zip(self.model.positioners, axes, strict=True):
@@ -123,7 +115,6 @@ class System:
                     ["axis_driver_node", "--ros-args", *system, *arguments],
                     self.log_dir,
                     control_cpus,
-                    priority=30,
                 )
             )
         self.nodes.append(NodeProcess("planner", ["planner_node", "--ros-args", *system], self.log_dir, other_cpus))
