@@ -24,11 +24,12 @@ import ruckig
 from merging_planner_node.planning.time_scaling import JerkPhases
 from merging_planner_node.planning.trajectory_interpolation import sample_points
 
-# s from the detection to the start of the ramp: longer than designing it (~1 ms, <= 10 ms on a loaded core),
-# delivering it and a loop period, so every peer hears the stop before its ramp begins (one that is late joins
-# it and must brake harder). Ramps start on a STOP_GRID of the common clock: drivers that detect a fault
-# independently within one grid interval design the same ramp from the same trajectories.
-STOP_LEAD = 0.015
+# s from the detection to the start of the ramp: the latency budget for every peer to hear the stop before its
+# ramp begins (design ~1 ms, DDS delivery, the peer's executor and its next loop step on a shared control core;
+# measured here up to ~50 ms on a fresh CI run). A peer that is later still joins the ramp and must brake harder.
+# Ramps start on a STOP_GRID of the common clock: drivers that detect a fault independently within one grid
+# interval design the same ramp from the same trajectories.
+STOP_LEAD = 0.06
 STOP_GRID_NS = 10_000_000
 # relative: a designed ramp stays this far inside a_stop and j_stop, room for drivers that join it a little late
 DESIGN_MARGIN = 1e-3
