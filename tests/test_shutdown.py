@@ -4,7 +4,10 @@ service call."""
 
 import random
 import signal
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -95,3 +98,32 @@ def test_sigint_to_a_running_cell_exits_every_node_cleanly(tmp_path, moment):
         codes = system.stop()
     for node in system.nodes:
         assert_clean(node, codes[node.name], moment)
+
+
+LAUNCHER = """
+import sys, time
+from pathlib import Path
+from merging_bringup.processes import NodeProcess
+node = NodeProcess("orphan", sys.argv[2:], Path(sys.argv[1]))
+node.start()
+print(node.process.pid, flush=True)
+time.sleep(60)
+"""
+
+
+def test_a_node_does_not_outlive_a_killed_launcher(tmp_path):
+    """SIGKILL to the launcher (a test or demo killed on timeout): its node gets SIGTERM and exits cleanly, instead
+    of living on as an orphan on the next cell's domain."""
+    command = node_commands(tmp_path)["driver"]
+    launcher = subprocess.Popen([sys.executable, "-c", LAUNCHER, str(tmp_path), *command], stdout=subprocess.PIPE)
+    node_pid = int(launcher.stdout.readline())
+    time.sleep(3.0)  # the node is up and discovering
+    launcher.kill()
+    launcher.wait()
+    deadline = time.monotonic() + 30.0
+    while Path(f"/proc/{node_pid}").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not Path(f"/proc/{node_pid}").exists(), f"node {node_pid} outlived its launcher by 30 s"
+    output = (tmp_path / "orphan.log").read_text()
+    for noise in NOISE:
+        assert noise not in output, f"{noise!r} in\n{output[-2000:]}"

@@ -13,7 +13,7 @@ import numpy as np
 from merging_planner_node.planning.kinematics import inverse_kinematics
 from merging_planner_node.planning.pose import Pose
 from merging_planner_node.planning.system_model import SystemModel
-from merging_planner_node.process_signals import block_stop_signals
+from merging_planner_node.process_signals import prepare_node_process
 
 
 def cpu_partition() -> tuple[set[int], set[int]]:
@@ -40,7 +40,7 @@ class NodeProcess:
         cpus = self.cpus
 
         def prepare_child() -> None:
-            block_stop_signals()
+            prepare_node_process()
             if cpus is not None:
                 os.sched_setaffinity(0, cpus)
 

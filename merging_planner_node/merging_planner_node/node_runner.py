@@ -8,6 +8,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import rclpy
 from rclpy.executors import Executor, MultiThreadedExecutor
@@ -18,6 +19,7 @@ from rclpy.signals import SignalHandlerOptions
 from . import process_signals
 
 UNTAKEABLE_MESSAGE = "Unable to convert call argument"  # rclpy could not convert a received message (ros2/rclpy#848)
+ASYNC_WRITER_THREAD = "dds.asyn"  # name prefix of Fast DDS's asynchronous writer thread
 SPIN_TIMEOUT = 0.1  # s: a spin loop checks for shutdown at least this often
 FINISH_WAIT = 10.0  # s a GracefulNode's long-running callbacks get to end after a stop signal
 
@@ -102,13 +104,16 @@ def poll_until(condition: Callable[[], object], timeout: float, interval: float)
 
 
 def set_realtime_priority(node: Node, priority: int) -> None:
-    """SCHED_FIFO at priority (1-99) for every thread of the process (executor, DDS, loop); 0 leaves it alone.
-    Needs root or CAP_SYS_NICE, else a warning."""
+    """SCHED_FIFO at priority (1-99) for every thread of the process (executor, DDS receive and event threads,
+    loop) but Fast DDS's asynchronous writer (ASYNC_WRITER_THREAD), which flushes no topic of ours and has been
+    seen busy-spinning, which at FIFO priority starves the control core; 0 leaves the process alone. Needs root or
+    CAP_SYS_NICE, else a warning."""
     if priority <= 0:
         return
     try:
         for task in os.listdir("/proc/self/task"):
-            os.sched_setscheduler(int(task), os.SCHED_FIFO, os.sched_param(priority))
+            if not Path(f"/proc/self/task/{task}/comm").read_text().startswith(ASYNC_WRITER_THREAD):
+                os.sched_setscheduler(int(task), os.SCHED_FIFO, os.sched_param(priority))
     except OSError as error:
         node.get_logger().warning(f"real-time priority {priority} not applied ({error})")
 

@@ -2,16 +2,18 @@
 
 install() replaces the default handlers (and rclpy's, which shut the context down under a spinning executor) by
 one that only sets stop_requested; the process then leaves its spin loop, destroys its node and shuts rclpy down
-in order. Launchers start node processes with SIGINT/SIGTERM blocked (blocked_stop_signals), so that a signal sent
+in order. Launchers start node processes with SIGINT/SIGTERM blocked (prepare_node_process), so that a signal sent
 while the interpreter is still importing stays pending until install() unblocks it instead of raising there.
 """
 
 from __future__ import annotations
 
+import ctypes
 import signal
 import threading
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
 stop_requested = threading.Event()
 
 
@@ -33,6 +35,9 @@ def ignore_further() -> None:
         signal.signal(signum, signal.SIG_IGN)
 
 
-def block_stop_signals() -> None:
-    """For a launcher's preexec_fn: the child starts with SIGINT/SIGTERM pending instead of delivered."""
+def prepare_node_process() -> None:
+    """For a launcher's preexec_fn: the child starts with SIGINT/SIGTERM pending instead of delivered, and gets
+    SIGTERM when the launching thread ends, so that no node outlives a launcher that was killed (an orphaned node
+    keeps publishing to a later cell on the same domain and takes its CPU)."""
     signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
