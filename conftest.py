@@ -1,6 +1,9 @@
-"""Suite-wide report: which tests are system tests (real node processes over DDS) and what each kind cost."""
+"""Suite-wide fixtures (the shipped cell) and report: which tests are system tests (real node processes over DDS)
+and what each kind cost."""
 
 import pytest
+
+from merging_core.system_model import default_model_path, load_model
 
 _DURATIONS: dict[str, list[float]] = {"system": [], "unit": []}
 
@@ -20,3 +23,14 @@ def pytest_terminal_summary(terminalreporter):
         f"ran {len(unit)} unit tests in {sum(unit):.1f} s and {len(system)} system tests (real node processes) "
         f"in {sum(system):.1f} s; the slowest are listed above (--durations)"
     )
+
+
+@pytest.fixture(scope="session")
+def config_path():
+    """The shipped cell's YAML."""
+    return default_model_path()
+
+
+@pytest.fixture(scope="session")
+def model(config_path):
+    return load_model(config_path)

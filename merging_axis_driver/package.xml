@@ -9,7 +9,8 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>merging_interfaces</exec_depend>
-  <exec_depend>merging_planner_node</exec_depend>
+  <exec_depend>merging_core</exec_depend>
+  <exec_depend>merging_ros</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -9,6 +9,8 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>merging_interfaces</exec_depend>
+  <exec_depend>merging_core</exec_depend>
+  <exec_depend>merging_ros</exec_depend>
   <exec_depend>merging_planner_node</exec_depend>
   <exec_depend>merging_axis_driver</exec_depend>
   <exec_depend>merging_sim</exec_depend>

@@ -3,17 +3,18 @@
 <package format="3">
   <name>merging_planner_node</name>
   <version>0.1.0</version>
-  <description>ROS-free planning core for posture alignment and docking of large parts on four 3-axis positioners, and the /plan_merge node.</description>
+  <description>The planner node (/plan_merge, /execute_merge) and the offline merging-plan CLI.</description>
   <maintainer email="merging@example.com">merging team</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>merging_interfaces</exec_depend>
+  <exec_depend>merging_core</exec_depend>
+  <exec_depend>merging_ros</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

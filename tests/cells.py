@@ -4,11 +4,12 @@ products of inertia, unequal slider masses, non-identity nominal poses, and pose
 from __future__ import annotations
 
 import numpy as np
+from hypothesis import assume
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.planning.system_model import SystemModel, model_from_dict
+from merging_core.pose import Pose
+from merging_core.system_model import SystemModel, model_from_dict
 
 AXIS = {"v_max": 0.010, "a_max": 0.010, "j_max": 0.050, "a_stop": 0.050, "j_stop": 1.0}
 
@@ -63,3 +64,11 @@ def poses_near(draw, model: SystemModel, offset: float = 0.03, angle: float = 0.
     position = np.array(draw(st.tuples(*[st.floats(-offset, offset)] * 3)))
     rotation = Rotation.from_rotvec(np.array(draw(st.tuples(*[st.floats(-angle, angle)] * 3))))
     return Pose(model.nominal_position + position, rotation * model.nominal_rotation)
+
+
+@st.composite
+def merges(draw, angle: float = 0.01, stroke: float = 0.3):
+    model = draw(cells(stroke=stroke))
+    initial, target = draw(poses_near(model, angle=angle)), draw(poses_near(model, angle=angle))
+    assume(np.linalg.norm(initial.position - target.position) > 1e-3)  # something to move
+    return model, initial, target

@@ -7,7 +7,7 @@ import threading
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
-from merging_planner_node.node_runner import poll_until
+from merging_ros.node_runner import poll_until
 
 
 class GraphClient:

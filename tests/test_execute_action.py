@@ -11,10 +11,10 @@ from action_msgs.msg import GoalStatus
 from merging_bringup.demo import MISALIGNMENT_DEG, MISALIGNMENT_MM, merge_request
 from merging_bringup.merge_client import MergeClient
 from merging_bringup.processes import System
+from merging_core.pose import Pose
+from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import MergePlan, MergeStatus
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.planning.system_model import default_model_path, load_model
 
 pytestmark = pytest.mark.system
 

@@ -11,7 +11,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from merging_bringup.bag_reader import read_recording
 from merging_bringup.report import lost_messages, stop_metrics
-from merging_planner_node.planning.system_model import default_model_path, load_model
+from merging_core.system_model import default_model_path, load_model
 from tests.bag_checks import assert_reference_within_limits
 
 pytestmark = pytest.mark.system

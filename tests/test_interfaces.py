@@ -7,7 +7,7 @@ from ament_index_python.packages import get_package_share_directory
 import merging_interfaces.action as actions
 import merging_interfaces.msg as messages
 import merging_interfaces.srv as services
-from merging_planner_node.planning.errors import ErrorCode
+from merging_core.errors import ErrorCode
 
 SOURCE = Path(__file__).resolve().parents[1] / "merging_interfaces"
 

@@ -15,7 +15,7 @@ from scipy.spatial.transform import Rotation
 
 from merging_bringup.bag_reader import read_recording
 from merging_bringup.report import executed_plan, planned_axis_forces
-from merging_planner_node.planning.system_model import default_model_path, load_model
+from merging_core.system_model import default_model_path, load_model
 from tests.bag_checks import assert_reference_within_limits
 
 pytestmark = pytest.mark.system

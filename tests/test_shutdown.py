@@ -15,9 +15,9 @@ import pytest
 from merging_bringup.demo import MISALIGNMENT_DEG, MISALIGNMENT_MM, merge_request
 from merging_bringup.merge_client import MergeClient
 from merging_bringup.processes import NodeProcess, System
+from merging_core.pose import Pose
+from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.msg import PathStop
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.planning.system_model import default_model_path, load_model
 
 pytestmark = pytest.mark.system
 

@@ -13,18 +13,30 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from trajectory_msgs.msg import JointTrajectoryPoint
 
+from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError
+from merging_core.path_stop import StopCommand, StoppingClock, StopRamp, design_stop, ramp_start_ns, trajectory_sampler
+from merging_core.system_model import default_model_path, load_model
+from merging_core.watchdog_clock import WatchdogClock
 from merging_interfaces.msg import DriverStatus, JointTrajectoryControllerState
 from merging_interfaces.msg import PathStop as PathStopMsg
-from merging_planner_node.node_runner import PeriodicLoop, run_node
-from merging_planner_node.planning.system_model import default_model_path, load_model
-from merging_planner_node.qos import PATH_STOP_TOPIC, STATE_QOS, TRAJECTORY_WATCH_QOS
-from merging_planner_node.watchdog_clock import WatchdogClock
+from merging_ros.conversions import seconds
+from merging_ros.node_runner import PeriodicLoop, run_node
+from merging_ros.topics import (
+    BALL_JOINT_WRENCH_TOPIC,
+    CONTROLLER_STATE_TOPIC,
+    DRIVER_STATUS_TOPIC,
+    JOINT_STATES_TOPIC,
+    JOINT_TRAJECTORY_TOPIC,
+    PATH_STOP_TOPIC,
+    STATE_QOS,
+    TRAJECTORY_WATCH_QOS,
+    cell_name,
+    positioner_topic,
+)
+from merging_ros.trajectory_messages import accept_message, stop_command
 
 from .backend import SimServoBackend
 from .faults import LAG_FACTOR, parse_fault
-from .joint_trajectory import AxisState, RejectedTrajectoryError
-from .messages import accept_message, seconds, stop_command
-from .path_stop import StopCommand, StoppingClock, StopRamp, design_stop, ramp_start_ns, trajectory_sampler
 from .supervision import SupervisionLimits, detect_fault
 
 EPOCH_NS = 1000 * 1_000_000_000
@@ -93,25 +105,27 @@ class AxisDriverNode(Node):
         self.longest_silence = 0.0
         self.sequence = 0
         self.status = (DriverStatus.IDLE, "no trajectory")
-        self.joint_state_publisher = self.create_publisher(JointState, "joint_states", STATE_QOS)
+        self.joint_state_publisher = self.create_publisher(JointState, JOINT_STATES_TOPIC, STATE_QOS)
         self.controller_state_publisher = self.create_publisher(
-            JointTrajectoryControllerState, "controller_state", STATE_QOS
+            JointTrajectoryControllerState, CONTROLLER_STATE_TOPIC, STATE_QOS
         )
-        self.status_publisher = self.create_publisher(DriverStatus, "driver_status", STATE_QOS)
-        self.stop_publisher = self.create_publisher(PathStopMsg, PATH_STOP_TOPIC, STATE_QOS)
-        self.create_subscription(JointTrajectoryMsg, "joint_trajectory", self._on_trajectory, 10)
-        self.create_subscription(WrenchStamped, "ball_joint_wrench", self._on_ball_joint_wrench, 10)
-        self.create_subscription(PathStopMsg, PATH_STOP_TOPIC, self._on_path_stop, 10)
+        self.status_publisher = self.create_publisher(DriverStatus, DRIVER_STATUS_TOPIC, STATE_QOS)
+        path_stop_topic = cell_name(self.get_namespace(), PATH_STOP_TOPIC)
+        self.stop_publisher = self.create_publisher(PathStopMsg, path_stop_topic, STATE_QOS)
+        self.create_subscription(JointTrajectoryMsg, JOINT_TRAJECTORY_TOPIC, self._on_trajectory, 10)
+        self.create_subscription(WrenchStamped, BALL_JOINT_WRENCH_TOPIC, self._on_ball_joint_wrench, 10)
+        self.create_subscription(PathStopMsg, path_stop_topic, self._on_path_stop, 10)
         for peer, positioner in zip(names, model.positioners, strict=True):
             if peer != self.positioner:
-                self.create_subscription(DriverStatus, f"/{peer}/driver_status", self._on_peer_status, 10)
+                status_topic = cell_name(self.get_namespace(), positioner_topic(peer, DRIVER_STATUS_TOPIC))
+                self.create_subscription(DriverStatus, status_topic, self._on_peer_status, 10)
                 stroke = (
                     np.array([a.stroke_min for a in positioner.axes]),
                     np.array([a.stroke_max for a in positioner.axes]),
                 )
                 self.create_subscription(
                     JointTrajectoryMsg,
-                    f"/{peer}/joint_trajectory",
+                    cell_name(self.get_namespace(), positioner_topic(peer, JOINT_TRAJECTORY_TOPIC)),
                     self._peer_trajectory_callback(peer, stroke),
                     TRAJECTORY_WATCH_QOS,
                 )

@@ -9,7 +9,7 @@ from typing import Protocol
 
 import numpy as np
 
-from .joint_trajectory import AxisState
+from merging_core.joint_trajectory import AxisState
 
 
 class AxisBackend(Protocol):

@@ -8,6 +8,16 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
+from merging_ros.topics import (
+    BALL_JOINT_FORCES_TOPIC,
+    CONTROLLER_STATE_TOPIC,
+    DRIVER_STATUS_TOPIC,
+    JOINT_STATES_TOPIC,
+    PART_POSE_TOPIC,
+    PATH_STOP_TOPIC,
+    PLAN_EVENTS_TOPIC,
+)
+
 FOLLOWING = 1  # DriverStatus.FOLLOWING; the decoded messages do not carry the constants
 
 
@@ -45,39 +55,43 @@ def mcap_file(bag: Path) -> Path:
     return bag if bag.suffix == ".mcap" else next(iter(sorted(bag.glob("*.mcap"))))
 
 
-def read_recording(bag: Path) -> MergeRecording:
+def read_recording(bag: Path, namespace: str = "/") -> MergeRecording:
+    """The recording of the cell in namespace (its topics are <namespace>/part/pose, ...; others are counted only)."""
     recording = MergeRecording(Path(bag))
+    prefix = namespace.rstrip("/") + "/"
     with mcap_file(bag).open("rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, channel, _, msg in reader.iter_decoded_messages():
             topic = channel.topic
             recording.message_counts[topic] = recording.message_counts.get(topic, 0) + 1
-            if topic == "/part/pose":
+            if not topic.startswith(prefix):
+                continue
+            relative = topic[len(prefix) :]
+            name, _, leaf = relative.rpartition("/")  # a positioner's name and its topic
+            if relative == PART_POSE_TOPIC:
                 recording.part_time.append(_time(msg.header.stamp))
                 p, q = msg.pose.position, msg.pose.orientation
                 recording.part_position.append([p.x, p.y, p.z])
                 recording.part_quaternion.append([q.x, q.y, q.z, q.w])
-            elif topic == "/part/ball_joint_forces":
+            elif relative == BALL_JOINT_FORCES_TOPIC:
                 recording.force_time.append(_time(msg.header.stamp))
                 recording.axis_force.append(list(msg.axis_force))
                 recording.internal_force.append(list(msg.internal_force))
-            elif topic.endswith("/joint_states") and topic.startswith("/positioner_"):
-                name = topic.split("/")[1]
+            elif leaf == JOINT_STATES_TOPIC:
                 recording.joint_time.setdefault(name, []).append(_time(msg.header.stamp))
                 recording.joint_position.setdefault(name, []).append(list(msg.position))
                 recording.joint_velocity.setdefault(name, []).append(list(msg.velocity))
-            elif topic.endswith("/controller_state") and topic.startswith("/positioner_"):
-                name = topic.split("/")[1]
+            elif leaf == CONTROLLER_STATE_TOPIC:
                 stamp = msg.header.stamp
                 recording.reference_time_ns.setdefault(name, []).append(stamp.sec * 1_000_000_000 + stamp.nanosec)
                 recording.reference_velocity.setdefault(name, []).append(list(msg.reference.velocities))
                 recording.reference_acceleration.setdefault(name, []).append(list(msg.reference.accelerations))
-            elif topic == "/plan_merge/events":
+            elif relative == PLAN_EVENTS_TOPIC:
                 recording.plan_events.append(msg)
-            elif topic == "/merging/path_stop" and msg.path_deceleration > 0.0:  # requests are not stops
+            elif relative == PATH_STOP_TOPIC and msg.path_deceleration > 0.0:  # requests are not stops
                 recording.path_stops.append((_time(msg.header.stamp), msg.origin, msg.reason))
-            elif topic.endswith("/driver_status") and msg.state == FOLLOWING:
+            elif leaf == DRIVER_STATUS_TOPIC and msg.state == FOLLOWING:
                 recording.following_silence.setdefault(msg.positioner, []).append(msg.longest_silence)
-            if topic == "/part/ball_joint_forces" or topic.endswith("/driver_status"):
+            if relative == BALL_JOINT_FORCES_TOPIC or leaf == DRIVER_STATUS_TOPIC:
                 recording.sequences.setdefault(topic, []).append(msg.sequence)
     return recording

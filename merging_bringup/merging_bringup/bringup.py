@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from merging_planner_node.planning.pose import parse_mm_zxz_deg
-from merging_planner_node.planning.system_model import default_model_path, load_model
+from merging_core.pose import parse_mm_zxz_deg
+from merging_core.system_model import default_model_path, load_model
 
 from .merge_client import MergeClient
 from .processes import System

@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from merging_core.pose import Pose
+from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.msg import MergeRequest
 from merging_interfaces.srv import PlanMerge
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.planning.system_model import default_model_path, load_model
 
 from .bag_recover import recover
 from .injection import Injection, driver_faults, parse_injection

@@ -13,27 +13,42 @@ from rclpy.action import ActionClient
 from rclpy.experimental import EventsExecutor
 from rclpy.task import Future
 
+from merging_core.pose import Pose
 from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import BallJointForces, MergePlan, PathStop
 from merging_interfaces.srv import PlanMerge
-from merging_planner_node.node_runner import SPIN_TIMEOUT, poll_until
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.ros_conversions import pose_from_msg
+from merging_ros.conversions import pose_from_msg
+from merging_ros.node_runner import SPIN_TIMEOUT, poll_until
+from merging_ros.topics import (
+    BALL_JOINT_FORCES_TOPIC,
+    BALL_JOINT_WRENCH_TOPIC,
+    CONTROLLER_STATE_TOPIC,
+    EXECUTE_MERGE_ACTION,
+    JOINT_STATES_TOPIC,
+    JOINT_TRAJECTORY_TOPIC,
+    PART_POSE_TOPIC,
+    PATH_STOP_TOPIC,
+    PLAN_EVENTS_TOPIC,
+    PLAN_MERGE_SERVICE,
+    positioner_topic,
+)
 
 
 class MergeClient:
-    def __init__(self, name: str = "merging_operator"):
+    """An operator's client of the cell in namespace: plans, executions, and what the cell reports."""
+
+    def __init__(self, name: str = "merging_operator", namespace: str = "/"):
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
-        self.node = rclpy.create_node(name, context=self.context)
+        self.node = rclpy.create_node(name, namespace=namespace, context=self.context)
         self.part_pose_msg: PoseStamped | None = None
         self.peak_internal_force = 0.0
         self.path_stop: PathStop | None = None
-        self.node.create_subscription(PathStop, "/merging/path_stop", self._on_path_stop, 10)
-        self.node.create_subscription(PoseStamped, "/part/pose", self._on_pose, 10)
-        self.node.create_subscription(BallJointForces, "/part/ball_joint_forces", self._on_forces, 10)
-        self.plan_client = self.node.create_client(PlanMerge, "/plan_merge")
-        self.execute_client = ActionClient(self.node, ExecuteMerge, "/execute_merge")
+        self.node.create_subscription(PathStop, PATH_STOP_TOPIC, self._on_path_stop, 10)
+        self.node.create_subscription(PoseStamped, PART_POSE_TOPIC, self._on_pose, 10)
+        self.node.create_subscription(BallJointForces, BALL_JOINT_FORCES_TOPIC, self._on_forces, 10)
+        self.plan_client = self.node.create_client(PlanMerge, PLAN_MERGE_SERVICE)
+        self.execute_client = ActionClient(self.node, ExecuteMerge, EXECUTE_MERGE_ACTION)
         self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.closing = threading.Event()
@@ -63,7 +78,7 @@ class MergeClient:
     def part_pose(self) -> Pose | None:
         """The newest measured part pose, m and unit quaternion in the cell frame; converted on demand."""
         msg = self.part_pose_msg
-        return None if msg is None else pose_from_msg(msg.pose, "/part/pose")
+        return None if msg is None else pose_from_msg(msg.pose, PART_POSE_TOPIC)
 
     def _on_path_stop(self, msg: PathStop) -> None:
         if self.path_stop is None and msg.path_deceleration > 0.0:  # a request is not yet a stop
@@ -77,10 +92,10 @@ class MergeClient:
             raise TimeoutError(f"timed out after {timeout:.0f} s waiting for {what}")
 
     def recorded(self, topics: list[str]) -> bool:
-        """True when the recorder subscribes to every one of topics."""
+        """True when the recorder subscribes to every one of topics (relative to the cell namespace)."""
         return all(
-            any(info.node_name == "recorder" for info in self.node.get_subscriptions_info_by_topic(topic))
-            for topic in topics
+            any(info.node_name == "recorder" for info in self.node.get_subscriptions_info_by_topic(resolved))
+            for resolved in (self.node.resolve_topic_name(topic) for topic in topics)
         )
 
     def drivers_connected(self, positioners: list[str]) -> bool:
@@ -88,27 +103,34 @@ class MergeClient:
         return all(
             any(
                 info.node_name == "axis_driver"
-                for info in self.node.get_subscriptions_info_by_topic(f"/{name}/joint_trajectory")
+                for info in self.node.get_subscriptions_info_by_topic(
+                    self.node.resolve_topic_name(positioner_topic(name, JOINT_TRAJECTORY_TOPIC))
+                )
             )
             for name in positioners
         )
 
     def wait_ready(self, positioners: list[str], timeout: float = 60.0, recording: bool = True) -> None:
-        self.wait_until(lambda: self.plan_client.service_is_ready(), timeout, "/plan_merge")
-        self.wait_until(lambda: self.part_pose_msg is not None, timeout, "/part/pose")
+        self.wait_until(lambda: self.plan_client.service_is_ready(), timeout, PLAN_MERGE_SERVICE)
+        self.wait_until(lambda: self.part_pose_msg is not None, timeout, PART_POSE_TOPIC)
         self.wait_until(lambda: self.drivers_connected(positioners), timeout, "the four axis drivers")
         if recording:
-            topics = ["/part/pose", "/part/ball_joint_forces", "/plan_merge/events"]
+            topics = [PART_POSE_TOPIC, BALL_JOINT_FORCES_TOPIC, PLAN_EVENTS_TOPIC]
             for name in positioners:
                 topics += [
-                    f"/{name}/{t}"
-                    for t in ("joint_states", "joint_trajectory", "ball_joint_wrench", "controller_state")
+                    positioner_topic(name, topic)
+                    for topic in (
+                        JOINT_STATES_TOPIC,
+                        JOINT_TRAJECTORY_TOPIC,
+                        BALL_JOINT_WRENCH_TOPIC,
+                        CONTROLLER_STATE_TOPIC,
+                    )
                 ]
             self.wait_until(lambda: self.recorded(topics), timeout, "the recorder to subscribe to every topic")
 
     def plan_merge(self, request: PlanMerge.Request, timeout: float = 30.0) -> MergePlan:
         future = self.plan_client.call_async(request)
-        self.wait_until(future.done, timeout, "the /plan_merge answer")
+        self.wait_until(future.done, timeout, f"the {PLAN_MERGE_SERVICE} answer")
         return future.result().plan
 
     def now(self) -> float:

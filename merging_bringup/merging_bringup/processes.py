@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
-from merging_planner_node.planning.kinematics import inverse_kinematics
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.planning.system_model import SystemModel
-from merging_planner_node.process_signals import prepare_node_process
+from merging_core.kinematics import inverse_kinematics
+from merging_core.pose import Pose
+from merging_core.system_model import SystemModel
+from merging_ros.process_signals import prepare_node_process
 
 
 def cpu_partition() -> tuple[set[int], set[int]]:
@@ -80,18 +80,29 @@ class System:
     run_name: str
     log_dir: Path
     driver_faults: dict[str, str] = field(default_factory=dict)  # positioner -> simulated fault (see injection)
+    namespace: str = "/"  # the cell's namespace: every node and topic under it, by remapping alone
     nodes: list[NodeProcess] = field(default_factory=list)
 
     def __post_init__(self):
         control_cpus, self.other_cpus = cpu_partition()
         other_cpus = self.other_cpus
-        system = ["-p", f"system_file:={self.system_file}"]
-        pose = _list([*self.initial.position, *self.initial.quaternion])
+        cell = self.namespace.rstrip("/")
+        in_cell = ["-r", f"__ns:={cell or '/'}"]
+        system_file = ["-p", f"system_file:={self.system_file}"]
+        sim = ["-p", f"initial_pose:={_list([*self.initial.position, *self.initial.quaternion])}"]
         axes = inverse_kinematics(self.model, self.initial).reshape(4, 3)
         self.nodes.append(
             NodeProcess(
                 "recorder",
-                ["recorder_node", "--ros-args", "-p", f"bag_root:={self.bag_root}", "-p", f"run_name:={self.run_name}"],
+                [
+                    "recorder_node",
+                    "--ros-args",
+                    *in_cell,
+                    "-p",
+                    f"bag_root:={self.bag_root}",
+                    "-p",
+                    f"run_name:={self.run_name}",
+                ],
                 self.log_dir,
                 other_cpus,
             )
@@ -99,25 +110,27 @@ class System:
         self.nodes.append(
             NodeProcess(
                 "part_sim",
-                ["part_sim_node", "--ros-args", *system, "-p", f"initial_pose:={pose}", "-p", "realtime_priority:=40"],
+                ["part_sim_node", "--ros-args", *in_cell, *system_file, *sim, "-p", "realtime_priority:=40"],
                 self.log_dir,
                 control_cpus,
             )
         )
         for positioner, position in zip(self.model.positioners, axes, strict=True):
-            arguments = ["-r", f"__ns:=/{positioner.name}", "-p", f"positioner:={positioner.name}"]
+            arguments = ["-r", f"__ns:={cell}/{positioner.name}", "-p", f"positioner:={positioner.name}"]
             arguments += ["-p", f"initial_position:={_list(np.round(position, 12))}", "-p", "realtime_priority:=30"]
             if positioner.name in self.driver_faults:
                 arguments += ["-p", f"fault:={self.driver_faults[positioner.name]}"]
             self.nodes.append(
                 NodeProcess(
                     f"driver_{positioner.name}",
-                    ["axis_driver_node", "--ros-args", *system, *arguments],
+                    ["axis_driver_node", "--ros-args", *system_file, *arguments],
                     self.log_dir,
                     control_cpus,
                 )
             )
-        self.nodes.append(NodeProcess("planner", ["planner_node", "--ros-args", *system], self.log_dir, other_cpus))
+        self.nodes.append(
+            NodeProcess("planner", ["planner_node", "--ros-args", *in_cell, *system_file], self.log_dir, other_cpus)
+        )
 
     @property
     def bag_directory(self) -> Path:

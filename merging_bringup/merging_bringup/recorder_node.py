@@ -9,7 +9,7 @@ from pathlib import Path
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from merging_planner_node.node_runner import run_node
+from merging_ros.node_runner import run_node
 
 from .bag_writer import BagWriter, qos_to_dict
 
@@ -27,6 +27,7 @@ class RecorderNode(Node):
         self.declare_parameter("discovery_period", 0.2)  # s between looks for new topics
         run = self.get_parameter("run_name").value or datetime.utcnow().strftime("merge_%Y%m%d_%H%M%S")
         self.bag = BagWriter(Path(self.get_parameter("bag_root").value) / run)
+        self.cell_prefix = self.get_namespace().rstrip("/") + "/"  # records its own cell's topics
         self.subscriptions_by_topic = {}
         self.skipped_topics = set()
         self.create_timer(float(self.get_parameter("discovery_period").value), self._discover)
@@ -36,6 +37,8 @@ class RecorderNode(Node):
         for topic, types in self.get_topic_names_and_types():
             if topic in self.subscriptions_by_topic or topic in self.skipped_topics or len(types) != 1:
                 continue
+            if not topic.startswith(self.cell_prefix):
+                continue  # another cell's
             if any(name.startswith("_") for name in topic.split("/")):
                 self.skipped_topics.add(topic)
                 self.get_logger().info(f"not recording {topic}: a hidden topic, as ros2 bag record -a in Jazzy")

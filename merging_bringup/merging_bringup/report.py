@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from merging_planner_node.planning.system_model import default_model_path, load_model
+from merging_core.system_model import default_model_path, load_model
 
 from .bag_reader import MergeRecording, read_recording
 
@@ -131,10 +131,10 @@ def lost_messages(recording: MergeRecording) -> dict[str, int]:
     return {topic: int(values[-1] - values[0] + 1 - len(values)) for topic, values in recording.sequences.items()}
 
 
-def write_report(bag: Path, config: str | None = None) -> Path:
+def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> Path:
     bag = Path(bag)
     model = load_model(config or default_model_path())
-    recording = read_recording(bag)
+    recording = read_recording(bag, namespace)
     event = executed_plan(recording)
     lines = [f"# Merge report: {bag.name}", ""]
     t0 = _seconds(event.plan.start_time) if event else (recording.part_time[0] if recording.part_time else 0.0)
@@ -297,11 +297,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="merging-report", description=__doc__)
     parser.add_argument("bag", type=Path, help="bag directory (with metadata.yaml) or .mcap file")
     parser.add_argument("--config", help="system YAML (default: the shipped fuselage_section.yaml)")
+    parser.add_argument("--namespace", default="/", help="the cell's namespace in the bag (default /)")
     args = parser.parse_args(argv)
     if not args.bag.exists():
         print(f"merging-report: {args.bag} does not exist", file=sys.stderr)
         return 2
-    print(write_report(args.bag if args.bag.is_dir() else args.bag.parent, args.config))
+    print(write_report(args.bag if args.bag.is_dir() else args.bag.parent, args.config, args.namespace))
     return 0
 
 

@@ -12,12 +12,12 @@ import time
 
 import numpy as np
 
+from merging_core.cli_arguments import docking_axis
+from merging_core.errors import PlanningError
+from merging_core.pose import Pose, parse_mm_zxz_deg, parse_si_quaternion
 from merging_interfaces.msg import MergeRequest
 from merging_interfaces.srv import PlanMerge
-from merging_planner_node.plan_cli import docking_axis
-from merging_planner_node.planning.errors import PlanningError
-from merging_planner_node.planning.pose import Pose, parse_mm_zxz_deg, parse_si_quaternion
-from merging_planner_node.ros_conversions import pose_from_msg, pose_to_msg
+from merging_ros.conversions import pose_from_msg, pose_to_msg
 
 from .merge_client import MergeClient, progress_line
 

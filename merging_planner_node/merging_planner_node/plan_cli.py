@@ -8,24 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .planning.errors import PlanningError
-from .planning.plan_export import summary_text, to_csv, to_json
-from .planning.planner import PROFILES, MergeSpec, plan_merge
-from .planning.pose import Pose, parse_mm_zxz_deg, parse_si_quaternion
-from .planning.system_model import ConfigError, default_model_path, load_model
-
-
-def docking_axis(text: str) -> np.ndarray:
-    named = {"x": [1, 0, 0], "-x": [-1, 0, 0], "y": [0, 1, 0], "-y": [0, -1, 0], "z": [0, 0, 1], "-z": [0, 0, -1]}
-    if text.lower() in named:
-        return np.array(named[text.lower()], dtype=float)
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError as error:
-        raise argparse.ArgumentTypeError(f"docking axis: expected x|y|z|-x|-y|-z or DX,DY,DZ, got {text!r}") from error
-    if len(values) != 3:
-        raise argparse.ArgumentTypeError(f"docking axis: expected 3 components, got {text!r}")
-    return np.array(values)
+from merging_core.cli_arguments import attach_signed_values, docking_axis
+from merging_core.errors import PlanningError
+from merging_core.plan_export import summary_text, to_csv, to_json
+from merging_core.planner import PROFILES, MergeSpec, plan_merge
+from merging_core.pose import Pose, parse_mm_zxz_deg, parse_si_quaternion
+from merging_core.system_model import ConfigError, default_model_path, load_model
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -53,23 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-# Options whose values may start with "-" ("-5,0,0,...", "-x"), which argparse would otherwise take for an option.
-SIGNED_VALUE_OPTIONS = ("--initial", "--target", "--docking-axis")
-
-
-def _attach_signed_values(argv: list[str]) -> list[str]:
-    """["--initial", "-5,0,0,0,0,0"] -> ["--initial=-5,0,0,0,0,0"]."""
-    joined, rest = [], list(argv)
-    while rest:
-        word = rest.pop(0)
-        if word in SIGNED_VALUE_OPTIONS and rest:
-            word = f"{word}={rest.pop(0)}"
-        joined.append(word)
-    return joined
-
-
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(_attach_signed_values(sys.argv[1:] if argv is None else argv))
+    args = build_parser().parse_args(attach_signed_values(sys.argv[1:] if argv is None else argv))
     try:
         model = load_model(args.config or default_model_path())
         parse = parse_si_quaternion if args.si else parse_mm_zxz_deg

@@ -15,18 +15,29 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory
 
+from merging_core.errors import ErrorCode, PlanningError
+from merging_core.planner import VerifiedPlan, plan_merge
+from merging_core.pose import Pose
+from merging_core.system_model import ConfigError, default_model_path, load_model
+from merging_core.verification import POINT_PERIOD
 from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import BallJointForces, MergePlan, MergeStatus, PathStop, PlanMergeEvent
 from merging_interfaces.srv import PlanMerge
+from merging_ros.conversions import pose_from_msg, time_msg
+from merging_ros.node_runner import DrainingMultiThreadedExecutor, GracefulNode, poll_until, run_node
+from merging_ros.topics import (
+    BALL_JOINT_FORCES_TOPIC,
+    EXECUTE_MERGE_ACTION,
+    JOINT_TRAJECTORY_TOPIC,
+    PART_POSE_TOPIC,
+    PATH_STOP_TOPIC,
+    PLAN_EVENTS_TOPIC,
+    PLAN_MERGE_SERVICE,
+    TRAJECTORY_QOS,
+    positioner_topic,
+)
 
-from .node_runner import DrainingMultiThreadedExecutor, GracefulNode, poll_until, run_node
-from .planning.errors import ErrorCode, PlanningError
-from .planning.planner import VerifiedPlan, plan_merge
-from .planning.pose import Pose
-from .planning.system_model import ConfigError, default_model_path, load_model
-from .planning.verification import POINT_PERIOD
-from .qos import PATH_STOP_TOPIC, TRAJECTORY_QOS
-from .ros_conversions import plan_to_msg, pose_from_msg, spec_from_request, time_msg
+from .plan_messages import plan_to_msg, spec_from_request
 
 # Requests wait in this queue while one is planned: deep enough for bursts from many operator clients.
 SERVICE_QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
@@ -59,32 +70,30 @@ class PlannerNode(GracefulNode):
         self._in_flight = 0
         self._in_flight_lock = threading.Lock()
         self.trajectory_publishers = [
-            self.create_publisher(JointTrajectory, f"/{p.name}/joint_trajectory", TRAJECTORY_QOS)
+            self.create_publisher(JointTrajectory, positioner_topic(p.name, JOINT_TRAJECTORY_TOPIC), TRAJECTORY_QOS)
             for p in self.model.positioners
         ]
-        self.event_publisher = self.create_publisher(PlanMergeEvent, "/plan_merge/events", EVENT_QOS)
+        self.event_publisher = self.create_publisher(PlanMergeEvent, PLAN_EVENTS_TOPIC, EVENT_QOS)
         self.create_subscription(
-            PoseStamped, "/part/pose", self._on_part_pose, 10, callback_group=ReentrantCallbackGroup()
+            PoseStamped, PART_POSE_TOPIC, self._on_part_pose, 10, callback_group=ReentrantCallbackGroup()
         )
-        self.create_service(PlanMerge, "/plan_merge", self._on_plan_merge, qos_profile=SERVICE_QOS)
+        self.create_service(PlanMerge, PLAN_MERGE_SERVICE, self._on_plan_merge, qos_profile=SERVICE_QOS)
         # Execution runs for the length of a merge: its own group, so that /plan_merge and the monitors keep working.
         monitors = ReentrantCallbackGroup()
         self._path_stop, self._peak_internal_force = None, 0.0
         self.stop_publisher = self.create_publisher(PathStop, PATH_STOP_TOPIC, 10)
         self.create_subscription(PathStop, PATH_STOP_TOPIC, self._on_path_stop, 10, callback_group=monitors)
-        self.create_subscription(
-            BallJointForces, "/part/ball_joint_forces", self._on_forces, 10, callback_group=monitors
-        )
+        self.create_subscription(BallJointForces, BALL_JOINT_FORCES_TOPIC, self._on_forces, 10, callback_group=monitors)
         ActionServer(
             self,
             ExecuteMerge,
-            "/execute_merge",
+            EXECUTE_MERGE_ACTION,
             self._execute,
             cancel_callback=lambda _: CancelResponse.ACCEPT,
             callback_group=ReentrantCallbackGroup(),
             result_timeout=RESULT_KEPT,
         )
-        self.get_logger().info(f"ready: /plan_merge for {len(self.model.positioners)} positioners")
+        self.get_logger().info(f"ready: {PLAN_MERGE_SERVICE} for {len(self.model.positioners)} positioners")
 
     def _on_part_pose(self, msg: PoseStamped) -> None:
         self._measured_pose, self._measured_time = msg.pose, _seconds(msg.header.stamp)
@@ -169,20 +178,20 @@ class PlannerNode(GracefulNode):
         event.header.stamp = self.get_clock().now().to_msg()
         self.event_publisher.publish(event)
         if plan.success:
-            self.get_logger().info(f"/plan_merge: {plan.message}")
+            self.get_logger().info(f"{PLAN_MERGE_SERVICE}: {plan.message}")
         else:
-            self.get_logger().warning(f"/plan_merge refused: {plan.message}")
+            self.get_logger().warning(f"{PLAN_MERGE_SERVICE} refused: {plan.message}")
         return plan, verified
 
     def _unconnected_drivers(self) -> list[str]:
         """Positioners whose trajectory topic has no axis driver subscribing, or a subscriber the graph knows of
         that this publisher has not matched yet (a trajectory published before matching would be lost to it)."""
-        names = []
+        names, cell = [], self.get_namespace().rstrip("/")
         for positioner, publisher in zip(self.model.positioners, self.trajectory_publishers, strict=True):
             subscribers = self.get_subscriptions_info_by_topic(publisher.topic_name)
             # its own driver: peers subscribe to every trajectory too (to design stops of all 12 axes)
             connected = any(
-                s.node_name == "axis_driver" and s.node_namespace == f"/{positioner.name}" for s in subscribers
+                s.node_name == "axis_driver" and s.node_namespace == f"{cell}/{positioner.name}" for s in subscribers
             )
             if not connected or publisher.get_subscription_count() < len(subscribers):
                 names.append(positioner.name)
@@ -260,7 +269,7 @@ class PlannerNode(GracefulNode):
     def _target_error(self, verified: VerifiedPlan) -> tuple[float, float]:
         if self._measured_pose is None:
             return float("inf"), float("inf")
-        return pose_from_msg(self._measured_pose, "/part/pose").distance_to(verified.plan.target_pose)
+        return pose_from_msg(self._measured_pose, PART_POSE_TOPIC).distance_to(verified.plan.target_pose)
 
     def _feedback(self, verified: VerifiedPlan, start: float, plan: MergePlan) -> ExecuteMerge.Feedback:
         elapsed = min(max(self._now() - start, 0.0), verified.plan.duration)
@@ -283,7 +292,9 @@ class PlannerNode(GracefulNode):
             at = min(max(measured_time - start, 0.0), verified.plan.duration)
             samples = verified.plan.sample(np.array([at]))
             planned = Pose(samples.com_position[0], samples.rotation[0])
-            status.position_error, status.orientation_error = pose_from_msg(measured, "/part/pose").distance_to(planned)
+            status.position_error, status.orientation_error = pose_from_msg(measured, PART_POSE_TOPIC).distance_to(
+                planned
+            )
         status.peak_internal_force = self._peak_internal_force
         return feedback
 

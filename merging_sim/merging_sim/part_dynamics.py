@@ -14,15 +14,15 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from merging_planner_node.planning.dynamics import (
+from merging_core.dynamics import (
     min_norm_axis_forces,
     null_space_projector,
     part_wrench,
     structure_matrix,
 )
-from merging_planner_node.planning.kinematics import lever_arms, skew
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.planning.system_model import SystemModel
+from merging_core.kinematics import lever_arms, skew
+from merging_core.pose import Pose
+from merging_core.system_model import SystemModel
 
 
 def _exp(rotation_vector: np.ndarray) -> np.ndarray:

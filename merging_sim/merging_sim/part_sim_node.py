@@ -7,17 +7,27 @@ from geometry_msgs.msg import PoseStamped, Vector3, WrenchStamped
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
-from merging_axis_driver.joint_trajectory import AxisState, RejectedTrajectoryError
-from merging_axis_driver.messages import accept_message, stop_command
+from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError
+from merging_core.kinematics import ball_joint_positions
+from merging_core.pose import Pose
+from merging_core.system_model import default_model_path, load_model
+from merging_core.watchdog_clock import WatchdogClock
 from merging_interfaces.msg import BallJointForces, JointTrajectoryControllerState
 from merging_interfaces.msg import PathStop as PathStopMsg
-from merging_planner_node.node_runner import PeriodicLoop, run_node
-from merging_planner_node.planning.kinematics import ball_joint_positions
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.planning.system_model import default_model_path, load_model
-from merging_planner_node.qos import PATH_STOP_TOPIC, STATE_QOS, TRAJECTORY_WATCH_QOS
-from merging_planner_node.ros_conversions import pose_to_msg
-from merging_planner_node.watchdog_clock import WatchdogClock
+from merging_ros.conversions import pose_to_msg
+from merging_ros.node_runner import PeriodicLoop, run_node
+from merging_ros.topics import (
+    BALL_JOINT_FORCES_TOPIC,
+    BALL_JOINT_WRENCH_TOPIC,
+    CONTROLLER_STATE_TOPIC,
+    JOINT_TRAJECTORY_TOPIC,
+    PART_POSE_TOPIC,
+    PATH_STOP_TOPIC,
+    STATE_QOS,
+    TRAJECTORY_WATCH_QOS,
+    positioner_topic,
+)
+from merging_ros.trajectory_messages import accept_message, stop_command
 
 from .part_dynamics import CompliantPart
 from .tip_extrapolation import DriveWatchdog, SimulatedDrives
@@ -65,19 +75,23 @@ class PartSimNode(Node):
         self.sequence = 0
         for index, (name, positioner) in enumerate(zip(self.names, self.model.positioners, strict=True)):
             self.create_subscription(
-                JointTrajectoryControllerState, f"/{name}/controller_state", self._tip_callback(index), 10
+                JointTrajectoryControllerState,
+                positioner_topic(name, CONTROLLER_STATE_TOPIC),
+                self._tip_callback(index),
+                10,
             )
             self.create_subscription(
                 JointTrajectoryMsg,
-                f"/{name}/joint_trajectory",
+                positioner_topic(name, JOINT_TRAJECTORY_TOPIC),
                 self._trajectory_callback(index, positioner),
                 TRAJECTORY_WATCH_QOS,
             )
         self.create_subscription(PathStopMsg, PATH_STOP_TOPIC, self._on_path_stop, 10)
-        self.pose_publisher = self.create_publisher(PoseStamped, "/part/pose", STATE_QOS)
-        self.forces_publisher = self.create_publisher(BallJointForces, "/part/ball_joint_forces", STATE_QOS)
+        self.pose_publisher = self.create_publisher(PoseStamped, PART_POSE_TOPIC, STATE_QOS)
+        self.forces_publisher = self.create_publisher(BallJointForces, BALL_JOINT_FORCES_TOPIC, STATE_QOS)
         self.wrench_publishers = [
-            self.create_publisher(WrenchStamped, f"/{n}/ball_joint_wrench", STATE_QOS) for n in self.names
+            self.create_publisher(WrenchStamped, positioner_topic(n, BALL_JOINT_WRENCH_TOPIC), STATE_QOS)
+            for n in self.names
         ]
         self.loop = PeriodicLoop(self, self.period, self._step, int(self.get_parameter("realtime_priority").value))
         self.loop.start()

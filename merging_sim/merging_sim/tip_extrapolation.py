@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from merging_axis_driver.joint_trajectory import JointTrajectory
-from merging_axis_driver.path_stop import StopCommand, StoppingClock
+from merging_core.joint_trajectory import JointTrajectory
+from merging_core.path_stop import StopCommand, StoppingClock
 
 
 @dataclass(frozen=True)

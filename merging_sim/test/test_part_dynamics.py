@@ -2,8 +2,8 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from merging_planner_node.planning.dynamics import part_wrench, structure_matrix
-from merging_planner_node.planning.kinematics import ball_joint_positions
+from merging_core.dynamics import part_wrench, structure_matrix
+from merging_core.kinematics import ball_joint_positions
 from merging_sim.part_dynamics import CompliantPart
 from tests.cells import cells, poses_near
 

@@ -2,8 +2,8 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from merging_axis_driver.joint_trajectory import AxisState, accept_trajectory
-from merging_axis_driver.path_stop import StopCommand, StopRamp
+from merging_core.joint_trajectory import AxisState, accept_trajectory
+from merging_core.path_stop import StopCommand, StopRamp
 from merging_sim.tip_extrapolation import DriveWatchdog, SimulatedDrives
 
 WATCHDOG = DriveWatchdog(timeout=0.05)

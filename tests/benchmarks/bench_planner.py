@@ -14,10 +14,10 @@ import toppra
 import toppra.algorithm
 import toppra.constraint
 
-from merging_planner_node.planning.geodesic_path import GeodesicPath
-from merging_planner_node.planning.planner import MergeSpec, plan_merge
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.planning.system_model import default_model_path, load_model
+from merging_core.geodesic_path import GeodesicPath
+from merging_core.planner import MergeSpec, plan_merge
+from merging_core.pose import Pose
+from merging_core.system_model import default_model_path, load_model
 
 CASES = {
     "20 mm / 0.3 deg": ([20.0, -15.0, 10.0], [0.3, -0.2, 0.25]),

@@ -17,9 +17,9 @@ import psutil
 from merging_bringup.demo import merge_request
 from merging_bringup.merge_client import MergeClient
 from merging_bringup.processes import System
+from merging_core.pose import Pose
+from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.action import ExecuteMerge
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.planning.system_model import default_model_path, load_model
 
 
 def memory(system: System) -> dict[str, float]:

@@ -18,8 +18,8 @@ from mcap_ros2.decoder import DecoderFactory
 from merging_bringup.demo import MISALIGNMENT_DEG, MISALIGNMENT_MM, merge_request
 from merging_bringup.merge_client import MergeClient
 from merging_bringup.processes import System
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.planning.system_model import default_model_path, load_model
+from merging_core.pose import Pose
+from merging_core.system_model import default_model_path, load_model
 
 CALLS = 50
 LOOP_PERIOD = 0.01  # s, the drivers' default 100 Hz

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from merging_planner_node.planning.trajectory_interpolation import quintic_hermite as interpolate
-from merging_planner_node.planning.trajectory_interpolation import sample_points
+from .trajectory_interpolation import quintic_hermite as interpolate
+from .trajectory_interpolation import sample_points
 
 VELOCITY_EPSILON = 1e-12  # m/s, "zero" final velocity
 

@@ -2,7 +2,7 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from merging_planner_node.watchdog_clock import WatchdogClock
+from merging_core.watchdog_clock import WatchdogClock
 
 PERIOD = 0.01
 

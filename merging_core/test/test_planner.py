@@ -4,21 +4,21 @@ import ruckig
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from merging_planner_node.planning.errors import ErrorCode, PlanningError
-from merging_planner_node.planning.geodesic_path import GeodesicPath
-from merging_planner_node.planning.kinematics import forward_kinematics
-from merging_planner_node.planning.plan import Plan, PlanSegment
-from merging_planner_node.planning.planner import (
+from merging_core.errors import ErrorCode, PlanningError
+from merging_core.geodesic_path import GeodesicPath
+from merging_core.kinematics import forward_kinematics
+from merging_core.plan import Plan, PlanSegment
+from merging_core.planner import (
     MergeSpec,
     bisect_quintic_duration,
     closed_form_quintic_duration,
     plan_merge,
     quintic_bounds,
 )
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.planning.system_model import model_from_dict
-from merging_planner_node.planning.time_scaling import MIN_PHASE, QuinticScaling, SCurveScaling
-from merging_planner_node.planning.verification import verify_plan
+from merging_core.pose import Pose
+from merging_core.system_model import model_from_dict
+from merging_core.time_scaling import MIN_PHASE, QuinticScaling, SCurveScaling
+from merging_core.verification import verify_plan
 
 offsets = st.tuples(st.floats(0.001, 0.03), st.floats(-0.03, 0.03), st.floats(-0.03, 0.03))
 angles = st.tuples(*[st.floats(-0.008, 0.008)] * 3)

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 import ruckig
 
-from merging_planner_node.planning.time_scaling import JerkPhases
-from merging_planner_node.planning.trajectory_interpolation import sample_points
+from .time_scaling import JerkPhases
+from .trajectory_interpolation import sample_points
 
 # s from the detection to the start of the ramp: the latency budget for every peer to hear the stop before its
 # ramp begins (design ~1 ms, DDS delivery, the peer's executor and its next loop step on a shared control core;

@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from merging_planner_node.planning.dynamics import (
+from merging_core.dynamics import (
     axis_forces,
     ball_joint_forces,
     min_norm_axis_forces,
@@ -13,15 +13,15 @@ from merging_planner_node.planning.dynamics import (
     part_wrench,
     structure_matrix,
 )
-from merging_planner_node.planning.errors import PlanningError
-from merging_planner_node.planning.force_distribution import (
+from merging_core.errors import PlanningError
+from merging_core.kinematics import twist_jacobian
+from merging_core.planner import MergeSpec, plan_merge
+from merging_core.pose import Pose
+from merging_core.reference.force_distribution import (
     distribute_forces,
     minimize_paper_objective,
     paper_objective,
 )
-from merging_planner_node.planning.kinematics import twist_jacobian
-from merging_planner_node.planning.planner import MergeSpec, plan_merge
-from merging_planner_node.planning.pose import Pose
 
 vec = st.tuples(*[st.floats(-1.0, 1.0)] * 3).map(np.array)
 rotvec = st.tuples(*[st.floats(-0.05, 0.05)] * 3).map(np.array)

@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from merging_axis_driver.backend import SimServoBackend
-from merging_axis_driver.joint_trajectory import AxisState, RejectedTrajectoryError, accept_trajectory, quintic_hermite
+from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError, accept_trajectory, quintic_hermite
 
 JOINTS = ["positioner_1_x", "positioner_1_y", "positioner_1_z"]
 STROKE = (np.array([-0.15, -0.15, -0.1]), np.array([0.15, 0.15, 0.1]))

@@ -1,13 +1,12 @@
 import copy
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-from merging_planner_node.planning.system_model import ConfigError, load_model, model_from_dict
+from merging_core.system_model import ConfigError, default_model_path, load_model, model_from_dict
 
-CONFIG = Path(__file__).resolve().parents[1] / "config" / "fuselage_section.yaml"
+CONFIG = default_model_path()
 
 
 def base():

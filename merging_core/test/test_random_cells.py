@@ -3,47 +3,14 @@
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, assume, given, settings
-from hypothesis import strategies as st
+from hypothesis import HealthCheck, given, settings
 
-from merging_planner_node.planning.dynamics import ball_joint_forces, null_space_projector, structure_matrix
-from merging_planner_node.planning.kinematics import inverse_kinematics
-from merging_planner_node.planning.planner import MergeSpec, plan_merge
-from merging_planner_node.planning.system_model import ConfigError, model_from_dict
-from merging_planner_node.planning.trajectory_interpolation import sample_points
-from merging_planner_node.ros_conversions import duration_msg
-from tests.cells import cells, poses_near
+from merging_core.dynamics import ball_joint_forces, null_space_projector, structure_matrix
+from merging_core.planner import MergeSpec, plan_merge
+from merging_core.system_model import ConfigError, model_from_dict
+from tests.cells import merges
 
 SETTINGS = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-
-
-@st.composite
-def merges(draw, angle: float = 0.01, stroke: float = 0.3):
-    model = draw(cells(stroke=stroke))
-    initial, target = draw(poses_near(model, angle=angle)), draw(poses_near(model, angle=angle))
-    assume(np.linalg.norm(initial.position - target.position) > 1e-3)  # something to move
-    return model, initial, target
-
-
-def published_times(times: np.ndarray) -> np.ndarray:
-    """The point times as a driver reads them from builtin_interfaces/Duration."""
-    return np.array([(lambda d: d.sec + d.nanosec * 1e-9)(duration_msg(float(t))) for t in times])
-
-
-@SETTINGS
-@given(merges(), st.sampled_from(["time_optimal", "quintic"]))
-def test_the_published_points_as_a_driver_interpolates_them_stay_within_the_limits(merge, profile):
-    model, initial, target = merge
-    verified = plan_merge(model, MergeSpec(initial, target, profile))
-    points = verified.report.points
-    t = np.linspace(0.0, verified.plan.duration, max(2001, int(verified.plan.duration * 5000)))
-    q, v, a, j = sample_points(
-        published_times(points.time), points.axis_position, points.axis_velocity, points.axis_acceleration, t
-    )
-    for values, limit in ((v, "v_max"), (a, "a_max"), (j, "j_max")):
-        assert np.all(np.abs(values) <= model.axis_limit(limit) * (1 + 1e-9)), limit
-    np.testing.assert_allclose(q[-1], inverse_kinematics(model, target), atol=1e-9)
-    assert verified.report.reference.startswith("the executed reference")
 
 
 @SETTINGS

@@ -1,19 +1,15 @@
-"""Trajectory and path-stop messages as the ROS-free driver pieces hold them (SI units, times in s)."""
+"""Trajectory and path-stop messages as the ROS-free execution pieces of merging_core hold them (SI units, times
+in s)."""
 
 from __future__ import annotations
 
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
+from merging_core.joint_trajectory import AxisState, JointTrajectory, accept_trajectory
+from merging_core.path_stop import StopCommand, StopRamp
 from merging_interfaces.msg import PathStop as PathStopMsg
 
-from .joint_trajectory import AxisState, JointTrajectory, accept_trajectory
-from .path_stop import StopCommand, StopRamp
-
-
-def seconds(stamp, epoch_ns: int = 0) -> float:
-    """builtin_interfaces Time (or Duration) in s after epoch_ns (ns), exact in integers before the conversion: a
-    clock near 1.8e9 s is resolved to ~0.2 us in a float, an epoch-relative one to ~1e-14 s."""
-    return (stamp.sec * 1_000_000_000 + stamp.nanosec - epoch_ns) * 1e-9
+from .conversions import seconds
 
 
 def accept_message(

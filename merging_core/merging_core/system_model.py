@@ -254,7 +254,5 @@ def load_model(path: str | Path) -> SystemModel:
 
 
 def default_model_path() -> Path:
-    """The shipped fuselage-section system file, from the package's share directory."""
-    from ament_index_python.packages import get_package_share_directory
-
-    return Path(get_package_share_directory("merging_planner_node")) / "config" / "fuselage_section.yaml"
+    """The shipped fuselage-section system file, installed with this package."""
+    return Path(__file__).resolve().parent / "config" / "fuselage_section.yaml"

@@ -5,8 +5,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from merging_axis_driver.faults import parse_fault
-from merging_axis_driver.joint_trajectory import AxisState, accept_trajectory
-from merging_axis_driver.path_stop import (
+from merging_axis_driver.supervision import SupervisionLimits, detect_fault
+from merging_core.joint_trajectory import AxisState, accept_trajectory
+from merging_core.path_stop import (
     DESIGN_MARGIN,
     JOIN_SCALES,
     STOP_GRID_NS,
@@ -22,10 +23,9 @@ from merging_axis_driver.path_stop import (
     ruckig_ramp,
     trajectory_sampler,
 )
-from merging_axis_driver.supervision import SupervisionLimits, detect_fault
-from merging_planner_node.planning.planner import MergeSpec, plan_merge
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.planning.system_model import default_model_path, load_model
+from merging_core.planner import MergeSpec, plan_merge
+from merging_core.pose import Pose
+from merging_core.system_model import default_model_path, load_model
 
 JOINTS = ["x", "y", "z"]
 START = 100.0  # s, the trajectories' common start on the test clock

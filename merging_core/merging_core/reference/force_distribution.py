@@ -12,7 +12,7 @@ import numpy as np
 import qpsolvers
 from scipy import sparse
 
-from .errors import ErrorCode, PlanningError
+from merging_core.errors import ErrorCode, PlanningError
 
 SOLVER = "clarabel"
 FEASIBILITY_TOLERANCE = 1e-6  # N, accepted violation of bounds and of W F = P by the interior-point solution

@@ -1,30 +1,16 @@
-"""Conversions between merging_interfaces messages and the ROS-free planning core (SI both sides)."""
+"""The planner's messages: a MergeRequest as the core's MergeSpec, a verified plan as MergePlan and per-positioner
+JointTrajectory (SI units)."""
 
 from __future__ import annotations
 
 import numpy as np
-from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Pose as PoseMsg
+from builtin_interfaces.msg import Time
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from merging_core.planner import MergeSpec, VerifiedPlan
+from merging_core.pose import Pose
 from merging_interfaces.msg import AxisPeak, MergePlan, MergeRequest
-
-from .planning.planner import MergeSpec, VerifiedPlan
-from .planning.pose import Pose
-
-
-def pose_from_msg(msg: PoseMsg, name: str) -> Pose:
-    """Validated pose (finite, unit quaternion) from geometry_msgs/Pose."""
-    p, q = msg.position, msg.orientation
-    return Pose.from_position_quaternion([p.x, p.y, p.z], [q.x, q.y, q.z, q.w], name)
-
-
-def pose_to_msg(pose: Pose) -> PoseMsg:
-    msg = PoseMsg()
-    msg.position.x, msg.position.y, msg.position.z = (float(v) for v in pose.position)
-    x, y, z, w = (float(v) for v in pose.quaternion)
-    msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = x, y, z, w
-    return msg
+from merging_ros.conversions import duration_msg, pose_from_msg, pose_to_msg
 
 
 def spec_from_request(request: MergeRequest, initial: Pose) -> MergeSpec:
@@ -39,15 +25,6 @@ def spec_from_request(request: MergeRequest, initial: Pose) -> MergeSpec:
         docking_axis=np.array([axis.x, axis.y, axis.z]),
         creep_speed=float(request.docking.creep_speed),
     )
-
-
-def duration_msg(seconds: float) -> Duration:
-    nanoseconds = round(seconds * 1e9)
-    return Duration(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
-
-
-def time_msg(nanoseconds: int) -> Time:
-    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
 
 
 def trajectories(verified: VerifiedPlan, start_time: Time) -> list[JointTrajectory]:

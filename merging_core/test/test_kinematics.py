@@ -2,14 +2,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from merging_planner_node.planning.kinematics import (
-    forward_kinematics,
-    inverse_kinematics,
-    twist_jacobian,
-    zxz_hessian,
-    zxz_jacobian,
-)
-from merging_planner_node.planning.pose import Pose
+from merging_core.kinematics import forward_kinematics, inverse_kinematics, twist_jacobian
+from merging_core.pose import Pose
+from merging_core.reference.zxz_kinematics import zxz_hessian, zxz_jacobian
 
 small = st.floats(-0.05, 0.05)
 angle = st.floats(-0.2, 0.2)

@@ -1,22 +1,9 @@
-from pathlib import Path
+"""Fixtures of the core's tests: the default benchmark cases."""
 
 import numpy as np
 import pytest
 
-from merging_planner_node.planning.pose import Pose
-from merging_planner_node.planning.system_model import load_model
-
-CONFIG = Path(__file__).resolve().parents[1] / "config" / "fuselage_section.yaml"
-
-
-@pytest.fixture(scope="session")
-def config_path():
-    return CONFIG
-
-
-@pytest.fixture(scope="session")
-def model():
-    return load_model(CONFIG)
+from merging_core.pose import Pose
 
 
 @pytest.fixture(scope="session")

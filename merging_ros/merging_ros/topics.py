@@ -1,0 +1,53 @@
+"""Topic, service and action names shared by the system's nodes, with their QoS.
+
+Every name is relative: a cell runs in a namespace (`/cell_a/...`) by remapping `__ns` alone, as the ros2/demos
+nodes do. Planner, part sim, recorder and clients live in the cell namespace (default `/`); a positioner's driver
+lives in `<cell>/<positioner>` and reaches the cell's names through cell_name().
+"""
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+# Streams published at the loop rate and recorded: reliable, and a history deep enough (5 s at 100 Hz) that a
+# recorder that falls behind for a moment loses nothing; volatile, so that late joiners get no stale states.
+STATE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=500,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+PLAN_MERGE_SERVICE = "plan_merge"  # merging_interfaces/PlanMerge
+PLAN_EVENTS_TOPIC = "plan_merge/events"  # every request and answer, for recording
+EXECUTE_MERGE_ACTION = "execute_merge"  # merging_interfaces/ExecuteMerge
+PART_POSE_TOPIC = "part/pose"  # geometry_msgs/PoseStamped, measured (simulated) part pose in world
+BALL_JOINT_FORCES_TOPIC = "part/ball_joint_forces"  # merging_interfaces/BallJointForces
+# Coordinated path-consistent stops (merging_interfaces/PathStop): any driver or the planner publishes, all obey.
+PATH_STOP_TOPIC = "merging/path_stop"
+# A positioner's topics, under its name (positioner_topic)
+JOINT_TRAJECTORY_TOPIC = "joint_trajectory"  # trajectory_msgs/JointTrajectory, the public interface
+JOINT_STATES_TOPIC = "joint_states"
+CONTROLLER_STATE_TOPIC = "controller_state"
+DRIVER_STATUS_TOPIC = "driver_status"
+BALL_JOINT_WRENCH_TOPIC = "ball_joint_wrench"
+
+
+def positioner_topic(positioner: str, topic: str) -> str:
+    """A positioner's topic relative to the cell namespace, e.g. 'positioner_1/joint_trajectory'."""
+    return f"{positioner}/{topic}"
+
+
+def cell_name(node_namespace: str, name: str) -> str:
+    """For a node in a positioner's namespace '<cell>/<positioner>': the cell's name, fully qualified."""
+    return f"{node_namespace.rsplit('/', 1)[0]}/{name}"
+
+
+# The per-positioner trajectories: kept for late joiners (transient local, the newest one), so that a watcher that
+# subscribes with TRAJECTORY_WATCH_QOS (peer drivers designing stops, the simulated drives) cannot miss it. A
+# driver's own subscription stays volatile: it executes only what is published while it listens.
+TRAJECTORY_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+TRAJECTORY_WATCH_QOS = TRAJECTORY_QOS
