@@ -61,6 +61,14 @@ def test_execute_reports_progress_and_succeeds(cell):
     progress = [f.status.progress for f in feedback]
     assert progress == sorted(progress) and progress[-1] == pytest.approx(1.0)
     assert max(f.status.position_error for f in feedback) < 1e-4  # the part follows the planned pose
+    joints = [f for f in feedback if f.joint_names]
+    assert len(joints) > 0.9 * len(feedback) and joints[0].joint_names[0] == "positioner_1_x"
+    for f in joints:
+        desired, actual, error = (np.array(point.positions) for point in (f.desired, f.actual, f.error))
+        assert desired.shape == actual.shape == (12,)
+        np.testing.assert_allclose(error, desired - actual, atol=1e-15)
+        assert np.abs(error).max() < 2e-4  # within the drivers' path tolerance
+    assert max(np.abs(f.desired.velocities).max() for f in joints) > 1e-3  # the plan was moving
 
 
 def move_from_here(cell, dx: float):
@@ -139,3 +147,20 @@ def test_a_second_execution_during_a_merge_is_refused_busy_and_the_first_finishe
     result = first.result().result
     assert result.error_code == ExecuteMerge.Result.SUCCESSFUL, result.error_string
     assert result.position_error < 1e-4 and result.orientation_error < np.radians(0.001)
+
+
+def test_the_goal_tolerance_of_the_goal_is_honoured(cell):
+    merge, _ = move_from_here(cell, 0.002)
+    before = cell.part_pose.position.copy()
+    negative = ExecuteMerge.Goal(request=merge, goal_position_tolerance=-1e-4)
+    refused = cell.on_spin_thread(send(cell, negative, []).get_result_async)
+    cell.wait_until(refused.done, 30.0, "the refusal")
+    assert refused.result().result.error_code == ExecuteMerge.Result.INVALID_GOAL
+    assert "goal_position_tolerance = -0.0001" in refused.result().result.error_string
+    time.sleep(1.5)  # longer than the planner's start delay: a published trajectory would have begun
+    assert np.linalg.norm(cell.part_pose.position - before) < 1e-6  # nothing moved
+    loose = ExecuteMerge.Goal(request=merge, goal_position_tolerance=5e-4, goal_orientation_tolerance=1e-4)
+    result = cell.on_spin_thread(send(cell, loose, []).get_result_async)
+    cell.wait_until(result.done, 60.0, "the merge result")
+    assert result.result().result.error_code == ExecuteMerge.Result.SUCCESSFUL
+    assert "within 0.5 mm / 0.00572958 deg" in result.result().result.error_string  # the goal's, not the default

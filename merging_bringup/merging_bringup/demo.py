@@ -16,10 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
+from merging_core.goal_tolerance import GoalTolerance
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
+from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import MergeRequest
 from merging_interfaces.srv import PlanMerge
+from merging_ros.conversions import seconds
 
 from .bag_recover import recover
 from .injection import Injection, driver_faults, parse_injection
@@ -30,8 +33,6 @@ from .report import write_report
 
 MISALIGNMENT_MM = (20.0, -15.0, 10.0)
 MISALIGNMENT_DEG = (0.3, -0.2, 0.25)
-POSITION_TOLERANCE = 1e-4  # m
-ORIENTATION_TOLERANCE = np.radians(0.001)  # rad
 SETTLE_TIME = 2.0  # s after the planned end
 
 
@@ -94,38 +95,41 @@ def main(argv: list[str] | None = None) -> int:
     try:
         client = MergeClient()
         client.wait_ready([p.name for p in model.positioners])
-        print("system ready; requesting the merge from the measured part pose")
-        plan = client.plan_merge(merge_request(args.profile, 0.005, 0.002))
-        if not plan.success:
-            print(f"the planner refused (error {plan.error_code}): {plan.message}", file=sys.stderr)
+        print("system ready; executing the merge from the measured part pose")
+        goal = ExecuteMerge.Goal(request=merge_request(args.profile, 0.005, 0.002).request)
+        _, result = client.start_merge(goal)
+        client.wait_until(lambda: client.feedback is not None or result.done(), 30.0, "the merge's first feedback")
+        if client.feedback is None:
+            refused = result.result().result
+            print(f"the planner refused (error {refused.plan.error_code}): {refused.error_string}", file=sys.stderr)
             return 1
-        start = plan.start_time.sec + plan.start_time.nanosec * 1e-9
-        duration = plan.duration.sec + plan.duration.nanosec * 1e-9
-        print(f"{plan.message}; align {plan.alignment_duration:.2f} s, dock {plan.docking_duration:.2f} s")
-        end = start + duration + SETTLE_TIME
-        while client.now() < end:
+        start, duration = seconds(client.feedback.status.start_time), client.feedback.status.duration
+        print(f"plan of {duration:.2f} s verified; trajectories start at t = 0")
+        end = start + duration + SETTLE_TIME  # the cell's own evidence decides if the planner is gone (kill:planner)
+        while not result.done() and client.now() < end:
             run_injections(system, injections, client.now() - start, injected)
             if system.crashed(killed):
                 raise RuntimeError(f"node process(es) ended early: {system.crashed(killed)}")
             if client.path_stop is not None:
-                end = min(end, _seconds(client.path_stop.header.stamp) + SETTLE_TIME)
+                end = min(end, seconds(client.path_stop.header.stamp) + SETTLE_TIME)
             print(
                 progress_line(client.now() - start, duration, client.part_pose, target, client.peak_internal_force),
                 end="",
             )
             time.sleep(0.1)
         print(progress_line(client.now() - start, duration, client.part_pose, target, client.peak_internal_force))
+        if result.done():
+            executed = result.result().result
+            print(f"{executed.plan.message}; {executed.error_string}")
         position_error, angle_error = client.part_pose.distance_to(target)
-        within = position_error <= POSITION_TOLERANCE and angle_error <= ORIENTATION_TOLERANCE
+        within = GoalTolerance().holds(position_error, angle_error)
         print(
             f"final part pose error {position_error * 1e3:.4f} mm, {np.degrees(angle_error):.6f} deg "
-            f"({'within' if within else 'OUTSIDE'} 0.1 mm / 0.001 deg)"
+            f"({'within' if within else 'OUTSIDE'} {GoalTolerance().label()})"
         )
         stop = client.path_stop
         if stop is not None:
-            print(
-                f"coordinated stop at t = {_seconds(stop.header.stamp) - start:.3f} s by {stop.origin}: {stop.reason}"
-            )
+            print(f"coordinated stop at t = {seconds(stop.header.stamp) - start:.3f} s by {stop.origin}: {stop.reason}")
         expect_stop = any(i.stops_the_merge for i in injections)
         outcome = 0 if (stop is not None if expect_stop else within and stop is None) else 1
     finally:
@@ -143,10 +147,6 @@ def main(argv: list[str] | None = None) -> int:
     print(f"bag:    {system.bag_directory}")
     print(f"report: {report}")
     return outcome
-
-
-def _seconds(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionClient
+from rclpy.action.client import ClientGoalHandle
 from rclpy.experimental import EventsExecutor
 from rclpy.task import Future
 
@@ -44,6 +45,7 @@ class MergeClient:
         self.part_pose_msg: PoseStamped | None = None
         self.peak_internal_force = 0.0
         self.path_stop: PathStop | None = None
+        self.feedback: ExecuteMerge.Feedback | None = None  # of the merge started last (start_merge)
         self.node.create_subscription(PathStop, PATH_STOP_TOPIC, self._on_path_stop, 10)
         self.node.create_subscription(PoseStamped, PART_POSE_TOPIC, self._on_pose, 10)
         self.node.create_subscription(BallJointForces, BALL_JOINT_FORCES_TOPIC, self._on_forces, 10)
@@ -66,6 +68,17 @@ class MergeClient:
     def send_goal(self, goal: ExecuteMerge.Goal, feedback_callback=None) -> Future:
         """/execute_merge goal; the future's result is the ClientGoalHandle."""
         return self.on_spin_thread(lambda: self.execute_client.send_goal_async(goal, feedback_callback))
+
+    def start_merge(self, goal: ExecuteMerge.Goal, timeout: float = 30.0) -> tuple[ClientGoalHandle, Future]:
+        """Send one /execute_merge goal (the one way to execute a merge) and return its handle (to cancel) and the
+        future of its result once accepted; self.feedback holds the newest feedback meanwhile."""
+        self.feedback = None
+        accepted = self.send_goal(goal, lambda msg: setattr(self, "feedback", msg.feedback))
+        self.wait_until(accepted.done, timeout, f"acceptance of the {EXECUTE_MERGE_ACTION} goal")
+        handle = accepted.result()
+        if not handle.accepted:
+            raise RuntimeError(f"the planner rejected the {EXECUTE_MERGE_ACTION} goal")
+        return handle, self.on_spin_thread(handle.get_result_async)
 
     def _spin(self) -> None:
         while not self.closing.is_set() and self.context.ok():

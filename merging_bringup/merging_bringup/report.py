@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from merging_core.goal_tolerance import GoalTolerance
 from merging_core.system_model import default_model_path, load_model
 
 from .bag_reader import MergeRecording, read_recording
@@ -176,11 +177,13 @@ def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> 
         angle_error = (Rotation.from_quat(recording.part_quaternion).inv() * target_rotation).magnitude()
         figure, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
         top.semilogy(t, np.maximum(position_error * 1e3, 1e-6))
-        top.axhline(0.1, color="r", ls="--", label="0.1 mm")
+        tolerance = GoalTolerance()
+        top.axhline(tolerance.position * 1e3, color="r", ls="--", label=f"{tolerance.position * 1e3:g} mm")
         top.set_ylabel("position error mm")
         top.legend()
         bottom.semilogy(t, np.maximum(np.degrees(angle_error), 1e-8))
-        bottom.axhline(0.001, color="r", ls="--", label="0.001 deg")
+        tolerance_deg = np.degrees(tolerance.orientation)
+        bottom.axhline(tolerance_deg, color="r", ls="--", label=f"{tolerance_deg:g} deg")
         bottom.set_ylabel("attitude error deg")
         bottom.set_xlabel("time s from motion start")
         bottom.legend()
@@ -188,8 +191,8 @@ def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> 
         lines += [
             "## Result",
             "",
-            f"- final position error: {position_error[-1] * 1e3:.4f} mm (target 0.1 mm)",
-            f"- final attitude error: {np.degrees(angle_error[-1]):.6f} deg (target 0.001 deg)",
+            f"- final position error: {position_error[-1] * 1e3:.4f} mm (goal tolerance {tolerance.position * 1e3:g} mm)",
+            f"- final attitude error: {np.degrees(angle_error[-1]):.6f} deg (goal tolerance {tolerance_deg:g} deg)",
         ]
 
     if recording.joint_time:

@@ -1,4 +1,5 @@
-"""merging-request: ask the running cell's planner for a merge, print the plan, optionally execute it.
+"""merging-request: ask the running cell's planner for a merge and print the plan; with --execute, execute it
+through /execute_merge and show its progress.
 
 Poses: position in mm and the paper's ZXZ Euler angles PSI,THETA,PHI in degrees (R = Rz(psi) Rx(theta) Rz(phi)),
 or with --si position in m and a unit quaternion QX,QY,QZ,QW. Without --initial the measured part pose is used.
@@ -12,30 +13,36 @@ import time
 
 import numpy as np
 
-from merging_core.cli_arguments import docking_axis
+from merging_core.cli_arguments import attach_signed_values, docking_axis
 from merging_core.errors import PlanningError
 from merging_core.pose import Pose, parse_mm_zxz_deg, parse_si_quaternion
+from merging_core.system_model import ConfigError, default_model_path, load_model
+from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import MergeRequest
 from merging_interfaces.srv import PlanMerge
 from merging_ros.conversions import pose_from_msg, pose_to_msg
+from merging_ros.topics import EXECUTE_MERGE_ACTION, PLAN_MERGE_SERVICE
 
 from .merge_client import MergeClient, progress_line
 
 
 def build_request(args) -> PlanMerge.Request:
+    """The request of the arguments (plan only: an execution goes through /execute_merge)."""
     parse = parse_si_quaternion if args.si else parse_mm_zxz_deg
     request = PlanMerge.Request()
     merge = request.request
     merge.use_measured_pose = args.initial is None
     if args.initial is not None:
         merge.initial_pose = pose_to_msg(parse(args.initial, "--initial"))
-    merge.target_pose = pose_to_msg(parse(args.target, "--target"))
+    model = load_model(args.config)
+    nominal = Pose(model.nominal_position, model.nominal_rotation)
+    merge.target_pose = pose_to_msg(nominal if args.target is None else parse(args.target, "--target"))
     merge.profile = args.profile
     merge.duration = args.duration
     merge.docking.standoff_distance = args.standoff * 1e-3
     merge.docking.axis.x, merge.docking.axis.y, merge.docking.axis.z = (float(v) for v in args.docking_axis)
     merge.docking.creep_speed = args.creep_speed * 1e-3
-    merge.execute = args.execute
+    merge.execute = False
     return request
 
 
@@ -59,7 +66,9 @@ def main(argv: list[str] | None = None) -> int:
         prog="merging-request", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--initial", help="X,Y,Z mm,PSI,THETA,PHI deg (default: the measured part pose)")
-    parser.add_argument("--target", default="0,0,0,0,0,0", help="X,Y,Z mm,PSI,THETA,PHI deg (default: nominal)")
+    parser.add_argument("--target", help="X,Y,Z mm,PSI,THETA,PHI deg (default: the cell's nominal pose)")
+    parser.add_argument("--config", default=str(default_model_path()), help="the cell's system YAML")
+    parser.add_argument("--namespace", default="/", help="the cell's namespace (default /)")
     parser.add_argument("--si", action="store_true", help="poses are X,Y,Z m,QX,QY,QZ,QW")
     parser.add_argument("--profile", default=MergeRequest.PROFILE_TIME_OPTIMAL, choices=["quintic", "time_optimal"])
     parser.add_argument("--duration", type=float, default=0.0, help="alignment duration in s (0 = shortest)")
@@ -68,33 +77,43 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--creep-speed", type=float, default=1.0, help="docking speed in mm/s")
     parser.add_argument("--execute", action="store_true", help="run the plan on the cell and show its progress")
     parser.add_argument("--timeout", type=float, default=30.0, help="s to wait for the planner")
-    args = parser.parse_args(argv)
+    args = parser.parse_args(attach_signed_values(sys.argv[1:] if argv is None else argv))
     try:
         request = build_request(args)
     except PlanningError as error:
         print(f"merging-request: {error.message}", file=sys.stderr)
         return 2
-    client = MergeClient("merging_request")
+    except ConfigError as error:
+        print(f"merging-request: configuration error: {error}", file=sys.stderr)
+        return 2
+    client = MergeClient("merging_request", namespace=args.namespace)
     try:
-        client.wait_until(lambda: client.plan_client.service_is_ready(), args.timeout, "/plan_merge")
-        plan = client.plan_merge(request, args.timeout)
-        if not plan.success:
-            print(f"refused (error {plan.error_code}): {plan.message}", file=sys.stderr)
-            return 1
-        print(plan_table(plan))
         if not args.execute:
+            client.wait_until(lambda: client.plan_client.service_is_ready(), args.timeout, PLAN_MERGE_SERVICE)
+            plan = client.plan_merge(request, args.timeout)
+            if not plan.success:
+                print(f"refused (error {plan.error_code}): {plan.message}", file=sys.stderr)
+                return 1
+            print(plan_table(plan))
             return 0
+        client.wait_until(lambda: client.execute_client.server_is_ready(), args.timeout, EXECUTE_MERGE_ACTION)
+        _, result = client.start_merge(ExecuteMerge.Goal(request=request.request), args.timeout)
         target = pose_from_msg(request.request.target_pose, "--target")
-        start = plan.start_time.sec + plan.start_time.nanosec * 1e-9
-        duration = plan.duration.sec + plan.duration.nanosec * 1e-9
-        while client.now() < start + duration + 1.0 and client.path_stop is None:
-            pose = client.part_pose or Pose.identity()
-            print(progress_line(client.now() - start, duration, pose, target, client.peak_internal_force), end="")
+        while not result.done():
+            feedback, pose = client.feedback, client.part_pose
+            if feedback is not None and pose is not None:
+                status = feedback.status
+                elapsed = status.progress * status.duration
+                print(progress_line(elapsed, status.duration, pose, target, status.peak_internal_force), end="")
             time.sleep(0.1)
         print()
-        if client.path_stop is not None:
-            print(f"coordinated stop by {client.path_stop.origin}: {client.path_stop.reason}", file=sys.stderr)
+        executed = result.result().result
+        if executed.plan.success:
+            print(plan_table(executed.plan))
+        if executed.error_code != ExecuteMerge.Result.SUCCESSFUL:
+            print(f"not merged (error {executed.error_code}): {executed.error_string}", file=sys.stderr)
             return 1
+        print(executed.error_string)
         return 0
     except TimeoutError as error:
         print(f"merging-request: {error}", file=sys.stderr)

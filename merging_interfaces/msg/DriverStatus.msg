@@ -4,7 +4,6 @@ uint8 IDLE=0        # holding position, no trajectory
 uint8 FOLLOWING=1   # executing a trajectory
 uint8 STOPPING=2    # decelerating along the path after a stop request
 uint8 HOLDING=3     # stopped after a fault or a stop; needs a new trajectory
-uint8 FAULT=4       # backend fault
 
 std_msgs/Header header
 uint64 sequence           # counts up by one per message from 0: gaps in a recording are lost messages

@@ -10,6 +10,8 @@ uint8 FAILED=6
 
 std_msgs/Header header
 uint8 phase
+builtin_interfaces/Time start_time  # the trajectories' common start
+float64 duration            # s of planned motion (alignment and docking)
 float64 progress            # 0..1 of planned motion time
 float64 position_error      # m, |p_measured - p_planned| of the part
 float64 orientation_error   # rad, geodesic angle between measured and planned attitude

@@ -7,27 +7,29 @@ import copy
 import threading
 import time
 
-import numpy as np
 from geometry_msgs.msg import Pose as PoseMsg
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from merging_core.errors import ErrorCode, PlanningError
-from merging_core.planner import VerifiedPlan, plan_merge
+from merging_core.goal_tolerance import GoalTolerance
+from merging_core.planner import plan_merge
 from merging_core.pose import Pose
 from merging_core.system_model import ConfigError, default_model_path, load_model
 from merging_core.verification import POINT_PERIOD
 from merging_interfaces.action import ExecuteMerge
-from merging_interfaces.msg import BallJointForces, MergePlan, MergeStatus, PathStop, PlanMergeEvent
+from merging_interfaces.msg import BallJointForces, MergePlan, PathStop, PlanMergeEvent
 from merging_interfaces.srv import PlanMerge
-from merging_ros.conversions import pose_from_msg, time_msg
+from merging_ros.conversions import pose_from_msg, seconds, time_msg
 from merging_ros.node_runner import DrainingMultiThreadedExecutor, GracefulNode, poll_until, run_node
 from merging_ros.topics import (
     BALL_JOINT_FORCES_TOPIC,
     EXECUTE_MERGE_ACTION,
+    JOINT_STATES_TOPIC,
     JOINT_TRAJECTORY_TOPIC,
     PART_POSE_TOPIC,
     PATH_STOP_TOPIC,
@@ -37,13 +39,12 @@ from merging_ros.topics import (
     positioner_topic,
 )
 
+from .merge_execution import MergeExecution
 from .plan_messages import plan_to_msg, spec_from_request
 
 # Requests wait in this queue while one is planned: deep enough for bursts from many operator clients.
 SERVICE_QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 FEEDBACK_PERIOD = 0.1  # s
-GOAL_SETTLE = 0.5  # s after the planned end (or a stop) before the result
-GOAL_POSITION, GOAL_ORIENTATION = 1e-4, np.radians(0.001)  # m, rad: the merge's goal tolerance
 CONNECT_WAIT = 5.0  # s a request waits for the part pose and the drivers (discovery after a start takes seconds)
 POLL_INTERVAL = 0.01  # s; the subscriptions' callbacks run on the executor's other threads
 RESULT_KEPT = 60.0  # s a finished goal's result stays fetchable (rclpy keeps each plan 900 s by default)
@@ -62,9 +63,10 @@ class PlannerNode(GracefulNode):
         self.start_delay = float(self.get_parameter("start_delay").value)
         self.point_period = float(self.get_parameter("point_period").value)
         self._measured_pose, self._measured_time = None, 0.0
-        # One merge at a time: an execution is refused with BUSY until the running one has ended (s, node clock).
+        # One merge at a time: an execution is refused with BUSY while one is planned or has not ended.
         self._schedule_lock = threading.Lock()
-        self._busy_until = 0.0
+        self._planning_execution = False
+        self._execution: MergeExecution | None = None
         # Shutdown: long-running callbacks end early; run_node spins until no callback is in flight.
         self._closing = threading.Event()
         self._in_flight = 0
@@ -80,7 +82,15 @@ class PlannerNode(GracefulNode):
         self.create_service(PlanMerge, PLAN_MERGE_SERVICE, self._on_plan_merge, qos_profile=SERVICE_QOS)
         # Execution runs for the length of a merge: its own group, so that /plan_merge and the monitors keep working.
         monitors = ReentrantCallbackGroup()
-        self._path_stop, self._peak_internal_force = None, 0.0
+        self._joint_states = [None] * len(self.model.positioners)  # each driver's newest JointState
+        for index, positioner in enumerate(self.model.positioners):
+            self.create_subscription(
+                JointState,
+                positioner_topic(positioner.name, JOINT_STATES_TOPIC),
+                self._joint_state_callback(index),
+                10,
+                callback_group=monitors,
+            )
         self.stop_publisher = self.create_publisher(PathStop, PATH_STOP_TOPIC, 10)
         self.create_subscription(PathStop, PATH_STOP_TOPIC, self._on_path_stop, 10, callback_group=monitors)
         self.create_subscription(BallJointForces, BALL_JOINT_FORCES_TOPIC, self._on_forces, 10, callback_group=monitors)
@@ -96,11 +106,11 @@ class PlannerNode(GracefulNode):
         self.get_logger().info(f"ready: {PLAN_MERGE_SERVICE} for {len(self.model.positioners)} positioners")
 
     def _on_part_pose(self, msg: PoseStamped) -> None:
-        self._measured_pose, self._measured_time = msg.pose, _seconds(msg.header.stamp)
+        self._measured_pose, self._measured_time = msg.pose, seconds(msg.header.stamp)
 
     def _on_plan_merge(self, request: PlanMerge.Request, response: PlanMerge.Response) -> PlanMerge.Response:
         with self._callback_in_flight():
-            response.plan, _ = self._plan(request.request)
+            response.plan, _ = self._plan(request.request, GoalTolerance())
         return response
 
     @contextlib.contextmanager
@@ -118,24 +128,27 @@ class PlannerNode(GracefulNode):
         return poll_until(lambda: condition() or self._closing.is_set(), timeout, POLL_INTERVAL) and condition()
 
     def _reserve_execution(self) -> None:
-        """Claim the cell for one merge, or refuse with BUSY while another is executing or being planned."""
+        """Claim the cell for one merge, or refuse with BUSY while another is being planned or executing."""
         with self._schedule_lock:
-            now = self._now()
-            if now < self._busy_until:
-                remaining = "being planned" if self._busy_until == float("inf") else f"{self._busy_until - now:.1f} s"
-                raise PlanningError(
-                    ErrorCode.BUSY, f"another merge is executing ({remaining} left); one merge at a time"
+            running = self._execution is not None and self._now() < self._execution.end
+            if self._planning_execution or running:
+                left = (
+                    "being planned" if self._planning_execution else f"{self._execution.end - self._now():.1f} s left"
                 )
-            self._busy_until = float("inf")
+                raise PlanningError(ErrorCode.BUSY, f"another merge is executing ({left}); one merge at a time")
+            self._planning_execution = True
 
-    def _release_execution(self, until: float) -> None:
+    def _release_execution(self, execution: MergeExecution | None) -> None:
         with self._schedule_lock:
-            self._busy_until = until
+            self._planning_execution = False
+            if execution is not None:
+                self._execution = execution
 
-    def _plan(self, merge) -> tuple[MergePlan, VerifiedPlan | None]:
-        """Plan (and with merge.execute publish) one request; every call is also published as a PlanMergeEvent."""
+    def _plan(self, merge, tolerance: GoalTolerance) -> tuple[MergePlan, MergeExecution | None]:
+        """Plan one request, and with merge.execute start executing it (the one execution path of /plan_merge and
+        /execute_merge); every call is also published as a PlanMergeEvent."""
         started = time.perf_counter()
-        verified = None
+        execution = None
         reserved = False
         try:
             if merge.execute:
@@ -163,9 +176,10 @@ class PlannerNode(GracefulNode):
             start_ns = self.get_clock().now().nanoseconds + round(self.start_delay * 1e9) if merge.execute else 0
             plan = plan_to_msg(verified, time_msg(start_ns))
             if merge.execute:
+                execution = MergeExecution(verified, plan, tolerance)
                 for publisher, trajectory in zip(self.trajectory_publishers, plan.trajectories, strict=True):
                     publisher.publish(trajectory)
-                self._release_execution(start_ns * 1e-9 + verified.plan.duration + GOAL_SETTLE)
+                self._release_execution(execution)
                 reserved = False
         except PlanningError as error:
             plan = MergePlan(success=False, error_code=int(error.code), message=error.message)
@@ -173,7 +187,7 @@ class PlannerNode(GracefulNode):
             plan = MergePlan(success=False, error_code=MergePlan.INTERNAL_ERROR, message=str(error))
         finally:
             if reserved:
-                self._release_execution(0.0)
+                self._release_execution(None)
         event = PlanMergeEvent(request=merge, plan=plan, planning_time=time.perf_counter() - started)
         event.header.stamp = self.get_clock().now().to_msg()
         self.event_publisher.publish(event)
@@ -181,7 +195,7 @@ class PlannerNode(GracefulNode):
             self.get_logger().info(f"{PLAN_MERGE_SERVICE}: {plan.message}")
         else:
             self.get_logger().warning(f"{PLAN_MERGE_SERVICE} refused: {plan.message}")
-        return plan, verified
+        return plan, execution
 
     def _unconnected_drivers(self) -> list[str]:
         """Positioners whose trajectory topic has no axis driver subscribing, or a subscriber the graph knows of
@@ -198,14 +212,20 @@ class PlannerNode(GracefulNode):
         return names
 
     def _on_forces(self, msg: BallJointForces) -> None:
-        self._peak_internal_force = max(self._peak_internal_force, msg.peak_internal_force)
+        execution = self._execution
+        if execution is not None:
+            execution.on_internal_force(msg.peak_internal_force)
+
+    def _joint_state_callback(self, index: int):
+        def store(msg: JointState) -> None:
+            self._joint_states[index] = msg
+
+        return store
 
     def _on_path_stop(self, msg: PathStop) -> None:
-        if msg.path_deceleration == 0.0:
-            return  # a request: the drivers design the stop and announce it
-        self._path_stop = msg
-        with self._schedule_lock:
-            self._busy_until = min(self._busy_until, _seconds(msg.header.stamp) + msg.stop_duration + GOAL_SETTLE)
+        execution = self._execution
+        if msg.path_deceleration > 0.0 and execution is not None:  # a request carries no ramp: not yet a stop
+            execution.on_path_stop(msg)
 
     def _execute(self, goal_handle) -> ExecuteMerge.Result:
         with self._callback_in_flight():
@@ -213,48 +233,45 @@ class PlannerNode(GracefulNode):
 
     def _execute_goal(self, goal_handle) -> ExecuteMerge.Result:
         """Plan, execute, report progress at 10 Hz; cancel or a driver's stop ends in a coordinated stop."""
-        merge = copy.copy(goal_handle.request.request)
-        merge.execute = True
-        self._path_stop, self._peak_internal_force = None, 0.0
-        plan, verified = self._plan(merge)
-        result = ExecuteMerge.Result(plan=plan)
-        if verified is None:
-            busy = plan.error_code == MergePlan.BUSY
-            result.error_code = ExecuteMerge.Result.BUSY if busy else ExecuteMerge.Result.INVALID_GOAL
-            result.error_string = plan.message
+        goal = goal_handle.request
+        result = ExecuteMerge.Result()
+        try:
+            tolerance = GoalTolerance.requested(goal.goal_position_tolerance, goal.goal_orientation_tolerance)
+        except ValueError as error:
+            result.error_code, result.error_string = ExecuteMerge.Result.INVALID_GOAL, str(error)
             goal_handle.abort()
             return result
-        start = plan.start_time.sec + plan.start_time.nanosec * 1e-9
-        end = start + verified.plan.duration + GOAL_SETTLE
-        cancelled = False
-        while self._now() < end:
-            if goal_handle.is_cancel_requested and not cancelled:
+        merge = copy.copy(goal.request)
+        merge.execute = True
+        result.plan, execution = self._plan(merge, tolerance)
+        if execution is None:
+            busy = result.plan.error_code == MergePlan.BUSY
+            result.error_code = ExecuteMerge.Result.BUSY if busy else ExecuteMerge.Result.INVALID_GOAL
+            result.error_string = result.plan.message
+            goal_handle.abort()
+            return result
+        while self._now() < execution.end:
+            if goal_handle.is_cancel_requested and not execution.cancel_requested:
                 self._request_stop("cancelled by the operator")
-                cancelled = True
-            if self._path_stop is not None:
-                end = min(end, _seconds(self._path_stop.header.stamp) + self._path_stop.stop_duration + GOAL_SETTLE)
-            goal_handle.publish_feedback(self._feedback(verified, start, plan))
+                execution.cancel_requested = True
+            goal_handle.publish_feedback(self._feedback(execution))
             if self._closing.wait(FEEDBACK_PERIOD):
                 result.error_code = ExecuteMerge.Result.INVALID_GOAL
                 result.error_string = "the planner is shutting down; the drivers finish the verified trajectories"
                 goal_handle.abort()
                 return result
-        feedback = self._feedback(verified, start, plan)
+        measured = self._measured()
         result.final_pose = self._measured_pose or PoseMsg()
-        result.position_error, result.orientation_error = self._target_error(verified)
-        result.peak_internal_force = self._peak_internal_force
-        if self._path_stop is not None:
-            result.error_code = ExecuteMerge.Result.STOPPED
-            result.error_string = f"coordinated stop by {self._path_stop.origin}: {self._path_stop.reason}"
-            if cancelled:
-                goal_handle.canceled()
-            else:
-                goal_handle.abort()
-            return result
-        within = result.position_error <= GOAL_POSITION and result.orientation_error <= GOAL_ORIENTATION
-        result.error_code = ExecuteMerge.Result.SUCCESSFUL if within else ExecuteMerge.Result.GOAL_TOLERANCE_VIOLATED
-        result.error_string = feedback.status.message
-        goal_handle.succeed()
+        result.error_code, result.error_string, result.position_error, result.orientation_error = execution.outcome(
+            measured
+        )
+        result.peak_internal_force = execution.peak_internal_force
+        if result.error_code == ExecuteMerge.Result.SUCCESSFUL:
+            goal_handle.succeed()
+        elif execution.cancel_requested and execution.path_stop is not None:
+            goal_handle.canceled()
+        else:
+            goal_handle.abort()
         return result
 
     def _request_stop(self, reason: str) -> None:
@@ -266,36 +283,15 @@ class PlannerNode(GracefulNode):
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _target_error(self, verified: VerifiedPlan) -> tuple[float, float]:
-        if self._measured_pose is None:
-            return float("inf"), float("inf")
-        return pose_from_msg(self._measured_pose, PART_POSE_TOPIC).distance_to(verified.plan.target_pose)
+    def _measured(self) -> Pose | None:
+        return None if self._measured_pose is None else pose_from_msg(self._measured_pose, PART_POSE_TOPIC)
 
-    def _feedback(self, verified: VerifiedPlan, start: float, plan: MergePlan) -> ExecuteMerge.Feedback:
-        elapsed = min(max(self._now() - start, 0.0), verified.plan.duration)
+    def _feedback(self, execution: MergeExecution) -> ExecuteMerge.Feedback:
         feedback = ExecuteMerge.Feedback()
         feedback.header.stamp = self.get_clock().now().to_msg()
-        status = feedback.status
-        status.header.stamp = feedback.header.stamp
-        status.progress = elapsed / verified.plan.duration
-        if self._path_stop is not None:
-            status.phase, status.message = MergeStatus.STOPPED, f"stopped: {self._path_stop.reason}"
-        elif elapsed < plan.alignment_duration:
-            status.phase, status.message = MergeStatus.ALIGNING, "aligning to the standoff pose"
-        elif elapsed < verified.plan.duration:
-            status.phase, status.message = MergeStatus.DOCKING, "docking"
-        else:
-            status.phase, status.message = MergeStatus.SUCCEEDED, "at the target"
-        measured, measured_time = self._measured_pose, self._measured_time
-        if measured is not None:
-            # against the planned pose at the instant the pose was measured
-            at = min(max(measured_time - start, 0.0), verified.plan.duration)
-            samples = verified.plan.sample(np.array([at]))
-            planned = Pose(samples.com_position[0], samples.rotation[0])
-            status.position_error, status.orientation_error = pose_from_msg(measured, PART_POSE_TOPIC).distance_to(
-                planned
-            )
-        status.peak_internal_force = self._peak_internal_force
+        feedback.status = execution.status(self._now(), self._measured(), self._measured_time)
+        feedback.status.header.stamp = feedback.header.stamp
+        execution.joint_feedback(feedback, list(self._joint_states))
         return feedback
 
     def request_finish(self) -> None:
@@ -304,10 +300,6 @@ class PlannerNode(GracefulNode):
     def finished(self) -> bool:
         with self._in_flight_lock:
             return self._in_flight == 0
-
-
-def _seconds(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 def main(args=None):
