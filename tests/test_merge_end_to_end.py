@@ -16,6 +16,7 @@ from scipy.spatial.transform import Rotation
 from merging_bringup.bag_reader import read_recording
 from merging_bringup.report import executed_plan, planned_axis_forces
 from merging_core.system_model import default_model_path, load_model
+from merging_ros.conversions import seconds
 from tests.bag_checks import assert_reference_within_limits
 
 pytestmark = pytest.mark.system
@@ -84,7 +85,7 @@ def test_bag_is_read_by_mcap_ros2_and_the_motion_is_right(merge_run):
     rotation = Rotation.from_quat(recording.part_quaternion[-1])
     assert np.linalg.norm(position) < 1e-4
     assert np.degrees(rotation.magnitude()) < 0.001
-    start = event.plan.start_time.sec + event.plan.start_time.nanosec * 1e-9
+    start = seconds(event.plan.start_time)
     align = event.plan.alignment_duration
     times = np.array(recording.force_time)
     steady = (times > start + 0.5) & (times < start + align - 0.5)

@@ -18,6 +18,7 @@ from merging_bringup.processes import NodeProcess, System
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.msg import PathStop
+from merging_ros.conversions import seconds
 
 pytestmark = pytest.mark.system
 
@@ -75,7 +76,7 @@ def test_sigint_to_a_running_cell_exits_every_node_cleanly(tmp_path, moment):
         client.wait_ready([p.name for p in model.positioners])
         plan = client.plan_merge(merge_request("time_optimal", 0.005, 0.002))
         assert plan.success, plan.message
-        start = plan.start_time.sec + plan.start_time.nanosec * 1e-9
+        start = seconds(plan.start_time)
         client.wait_until(lambda: client.now() > start + 1.0, 30.0, "the merge under way")
         if moment == "during a stop":
             publisher = client.node.create_publisher(PathStop, "/merging/path_stop", 10)

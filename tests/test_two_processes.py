@@ -11,6 +11,7 @@ from trajectory_msgs.msg import JointTrajectory
 from merging_bringup.processes import NodeProcess
 from merging_interfaces.msg import MergePlan, MergeRequest
 from merging_interfaces.srv import PlanMerge
+from merging_ros.conversions import seconds
 
 from .ros_graph import GraphClient
 
@@ -57,7 +58,7 @@ def test_planner_and_driver_talk_over_dds_and_stop_cleanly(log_dir):
         assert trajectory.joint_names == ["positioner_1_x", "positioner_1_y", "positioner_1_z"]
         graph.wait_for(lambda: publisher.get_subscription_count() > 0, 30.0, "the driver's trajectory subscription")
         publisher.publish(trajectory)  # stamp 0: start now
-        duration = plan.duration.sec + plan.duration.nanosec * 1e-9
+        duration = seconds(plan.duration)
         end = time.time() + duration
         graph.wait_for(lambda: time.time() > end + 1.0, duration + 10.0, "the end of the motion")
         final = np.array(states[-1].position)

@@ -58,10 +58,6 @@ class AxisDriverNode(Node):
         self.declare_parameter("servo_bandwidth", 100.0)  # rad/s of the simulated position loop
         self.declare_parameter("initial_position", [0.0, 0.0, 0.0])  # m, axis coordinates of the simulated axes
         self.declare_parameter("realtime_priority", 0)  # SCHED_FIFO priority of the loop, 0 = normal scheduling
-        self.declare_parameter("path_tolerance", 2e-4)  # m of following error that starts a coordinated stop
-        # s of silence of a peer's status or of the force feed, counted on this driver's own running time
-        self.declare_parameter("heartbeat_timeout", 0.05)
-        self.declare_parameter("internal_force_alarm", 1000.0)  # N of axis force beyond the planned one
         self.declare_parameter("fault", "")  # simulation only: stall|lag:<x|y|z>@<s after the trajectory start>
         self.positioner = self.get_parameter("positioner").value
         # Times inside this driver are s after this epoch (the clock at start-up, down to 1000 s, so that drivers
@@ -74,18 +70,13 @@ class AxisDriverNode(Node):
         axes = model.positioners[index].axes
         self.slider_masses = np.diag(model.positioners[index].slider_mass_matrix)
         self.slider_weight = -axes[2].slider_mass * model.gravity
-        self.stroke = (np.array([a.stroke_min for a in axes]), np.array([a.stroke_max for a in axes]))
-        self.joint_names = [f"{self.positioner}_{axis}" for axis in "xyz"]
+        self.stroke = model.positioners[index].stroke
+        self.joint_names = model.positioners[index].joint_names
         self.period = 1.0 / float(self.get_parameter("loop_rate").value)
         # e-stop limits of all 12 axes, in model.joint_names order: a coordinated stop keeps every axis within them
         self.a_stop, self.j_stop = model.axis_limit("a_stop"), model.axis_limit("j_stop")
         self.positioner_names = names
-        self.limits = SupervisionLimits(
-            path_tolerance=float(self.get_parameter("path_tolerance").value),
-            heartbeat_timeout=float(self.get_parameter("heartbeat_timeout").value),
-            force_limits=np.array([a.f_max for a in axes]),
-            internal_force_alarm=float(self.get_parameter("internal_force_alarm").value),
-        )
+        self.limits = SupervisionLimits.of(model.supervision, np.array([a.f_max for a in axes]))
         self.fault = parse_fault(self.get_parameter("fault").value)
         self.backend = SimServoBackend(
             np.array(self.get_parameter("initial_position").value, dtype=float),
@@ -119,14 +110,10 @@ class AxisDriverNode(Node):
             if peer != self.positioner:
                 status_topic = cell_name(self.get_namespace(), positioner_topic(peer, DRIVER_STATUS_TOPIC))
                 self.create_subscription(DriverStatus, status_topic, self._on_peer_status, 10)
-                stroke = (
-                    np.array([a.stroke_min for a in positioner.axes]),
-                    np.array([a.stroke_max for a in positioner.axes]),
-                )
                 self.create_subscription(
                     JointTrajectoryMsg,
                     cell_name(self.get_namespace(), positioner_topic(peer, JOINT_TRAJECTORY_TOPIC)),
-                    self._peer_trajectory_callback(peer, stroke),
+                    self._peer_trajectory_callback(positioner),
                     TRAJECTORY_WATCH_QOS,
                 )
         self.loop = PeriodicLoop(
@@ -152,8 +139,8 @@ class AxisDriverNode(Node):
     def _accept(self, msg: JointTrajectoryMsg, joint_names: list[str], stroke, state: AxisState):
         return accept_message(msg, joint_names, stroke, self._now(), state, self.epoch_ns)
 
-    def _peer_trajectory_callback(self, peer: str, stroke):
-        joints = [f"{peer}_{axis}" for axis in "xyz"]
+    def _peer_trajectory_callback(self, positioner):
+        peer, joints, stroke = positioner.name, positioner.joint_names, positioner.stroke
 
         def on_peer_trajectory(msg: JointTrajectoryMsg) -> None:
             rest = AxisState(np.zeros(3), np.zeros(3), np.zeros(3))

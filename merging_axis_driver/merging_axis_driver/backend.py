@@ -19,18 +19,20 @@ class AxisBackend(Protocol):
     def read(self) -> AxisState:
         """The measured state of the three axes."""
 
+    def inject(self, kind: str, axis: int, lag_factor: float) -> None:
+        """Simulation only (the driver's fault parameter, faults.py): make an axis 'stall' or 'lag'. A hardware
+        backend raises NotImplementedError."""
+
 
 class SimServoBackend:
     """Three axes, each a position loop with velocity feed-forward: x_ddot = w^2 (x_ref - x) + 2 z w (v_ref - x_dot).
 
-    Without acceleration feed-forward the following error settles at a_ref / w^2 (11 um at 10 mm/s^2, w = 30 rad/s),
-    like a real drive. The servo advances over the period that ends at the setpoint's time, in small sub-steps, so read() is the
+    Without acceleration feed-forward the following error settles at a_ref / w^2 (1 um at 10 mm/s^2 and the driver's
+    default bandwidth w = 100 rad/s), like a real drive. The servo advances over the period that ends at the setpoint's time, in small sub-steps, so read() is the
     state at that time.
     """
 
-    def __init__(
-        self, initial_position: np.ndarray, bandwidth: float = 30.0, damping: float = 1.0, max_step: float = 1e-3
-    ):
+    def __init__(self, initial_position: np.ndarray, bandwidth: float, damping: float = 1.0, max_step: float = 1e-3):
         self.position = np.array(initial_position, dtype=float)
         self.velocity = np.zeros(3)
         self.acceleration = np.zeros(3)

@@ -15,13 +15,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from merging_core.system_model import Supervision
+
 
 @dataclass(frozen=True)
 class SupervisionLimits:
-    path_tolerance: float = 2e-4  # m
-    heartbeat_timeout: float = 0.05  # s
-    force_limits: np.ndarray | None = None  # (3,) N
-    internal_force_alarm: float = 1000.0  # N beyond the planned axis force
+    """The cell's Supervision (merging_core.system_model) and this positioner's axis force limits."""
+
+    path_tolerance: float  # m
+    heartbeat_timeout: float  # s
+    force_limits: np.ndarray  # (3,) N
+    internal_force_alarm: float  # N beyond the planned axis force
+
+    @classmethod
+    def of(cls, supervision: Supervision, force_limits: np.ndarray) -> SupervisionLimits:
+        return cls(
+            supervision.path_tolerance, supervision.heartbeat_timeout, force_limits, supervision.internal_force_alarm
+        )
 
 
 def detect_fault(

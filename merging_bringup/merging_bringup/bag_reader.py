@@ -8,6 +8,7 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
+from merging_ros.conversions import seconds
 from merging_ros.topics import (
     BALL_JOINT_FORCES_TOPIC,
     CONTROLLER_STATE_TOPIC,
@@ -19,10 +20,6 @@ from merging_ros.topics import (
 )
 
 FOLLOWING = 1  # DriverStatus.FOLLOWING; the decoded messages do not carry the constants
-
-
-def _time(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 @dataclass
@@ -69,16 +66,16 @@ def read_recording(bag: Path, namespace: str = "/") -> MergeRecording:
             relative = topic[len(prefix) :]
             name, _, leaf = relative.rpartition("/")  # a positioner's name and its topic
             if relative == PART_POSE_TOPIC:
-                recording.part_time.append(_time(msg.header.stamp))
+                recording.part_time.append(seconds(msg.header.stamp))
                 p, q = msg.pose.position, msg.pose.orientation
                 recording.part_position.append([p.x, p.y, p.z])
                 recording.part_quaternion.append([q.x, q.y, q.z, q.w])
             elif relative == BALL_JOINT_FORCES_TOPIC:
-                recording.force_time.append(_time(msg.header.stamp))
+                recording.force_time.append(seconds(msg.header.stamp))
                 recording.axis_force.append(list(msg.axis_force))
                 recording.internal_force.append(list(msg.internal_force))
             elif leaf == JOINT_STATES_TOPIC:
-                recording.joint_time.setdefault(name, []).append(_time(msg.header.stamp))
+                recording.joint_time.setdefault(name, []).append(seconds(msg.header.stamp))
                 recording.joint_position.setdefault(name, []).append(list(msg.position))
                 recording.joint_velocity.setdefault(name, []).append(list(msg.velocity))
             elif leaf == CONTROLLER_STATE_TOPIC:
@@ -89,7 +86,7 @@ def read_recording(bag: Path, namespace: str = "/") -> MergeRecording:
             elif relative == PLAN_EVENTS_TOPIC:
                 recording.plan_events.append(msg)
             elif relative == PATH_STOP_TOPIC and msg.path_deceleration > 0.0:  # requests are not stops
-                recording.path_stops.append((_time(msg.header.stamp), msg.origin, msg.reason))
+                recording.path_stops.append((seconds(msg.header.stamp), msg.origin, msg.reason))
             elif leaf == DRIVER_STATUS_TOPIC and msg.state == FOLLOWING:
                 recording.following_silence.setdefault(msg.positioner, []).append(msg.longest_silence)
             if relative == BALL_JOINT_FORCES_TOPIC or leaf == DRIVER_STATUS_TOPIC:

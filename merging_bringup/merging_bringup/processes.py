@@ -32,6 +32,7 @@ class NodeProcess:
     command: list[str]
     log_dir: Path
     cpus: set[int] | None = None  # CPU affinity of every thread of the process; None inherits this process's
+    package: str = ""  # the ROS package of command[0] (for a launch file on a full ROS install)
     process: subprocess.Popen | None = None
     returncode: int | None = None
 
@@ -105,6 +106,7 @@ class System:
                 ],
                 self.log_dir,
                 other_cpus,
+                "merging_bringup",
             )
         )
         self.nodes.append(
@@ -113,6 +115,7 @@ class System:
                 ["part_sim_node", "--ros-args", *in_cell, *system_file, *sim, "-p", "realtime_priority:=40"],
                 self.log_dir,
                 control_cpus,
+                "merging_sim",
             )
         )
         for positioner, position in zip(self.model.positioners, axes, strict=True):
@@ -126,10 +129,17 @@ class System:
                     ["axis_driver_node", "--ros-args", *system_file, *arguments],
                     self.log_dir,
                     control_cpus,
+                    "merging_axis_driver",
                 )
             )
         self.nodes.append(
-            NodeProcess("planner", ["planner_node", "--ros-args", *in_cell, *system_file], self.log_dir, other_cpus)
+            NodeProcess(
+                "planner",
+                ["planner_node", "--ros-args", *in_cell, *system_file],
+                self.log_dir,
+                other_cpus,
+                "merging_planner_node",
+            )
         )
 
     @property

@@ -20,14 +20,11 @@ from scipy.spatial.transform import Rotation
 
 from merging_core.goal_tolerance import GoalTolerance
 from merging_core.system_model import default_model_path, load_model
+from merging_ros.conversions import seconds
 
 from .bag_reader import MergeRecording, read_recording
 
 STEADY_MARGIN = 0.5  # s trimmed from both ends of each phase for the "steady motion" comparison
-
-
-def _seconds(value) -> float:
-    return value.sec + value.nanosec * 1e-9
 
 
 def executed_plan(recording: MergeRecording):
@@ -38,10 +35,10 @@ def executed_plan(recording: MergeRecording):
 
 def planned_axis_forces(event, times: np.ndarray) -> np.ndarray:
     """(n, 12) planned axis forces (trajectory effort, N) interpolated at absolute times (s)."""
-    start = _seconds(event.plan.start_time)
+    start = seconds(event.plan.start_time)
     columns = []
     for trajectory in event.plan.trajectories:
-        point_times = np.array([_seconds(p.time_from_start) for p in trajectory.points]) + start
+        point_times = np.array([seconds(p.time_from_start) for p in trajectory.points]) + start
         efforts = np.array([list(p.effort) for p in trajectory.points])
         columns += [np.interp(times, point_times, efforts[:, k]) for k in range(3)]
     return np.column_stack(columns)
@@ -138,10 +135,10 @@ def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> 
     recording = read_recording(bag, namespace)
     event = executed_plan(recording)
     lines = [f"# Merge report: {bag.name}", ""]
-    t0 = _seconds(event.plan.start_time) if event else (recording.part_time[0] if recording.part_time else 0.0)
+    t0 = seconds(event.plan.start_time) if event else (recording.part_time[0] if recording.part_time else 0.0)
     lines += ["## Timeline", "", "| time s (from motion start) | event |", "|---|---|"]
     for e in recording.plan_events:
-        lines.append(f"| {_seconds(e.header.stamp) - t0:.3f} | /plan_merge answered: {e.plan.message} |")
+        lines.append(f"| {seconds(e.header.stamp) - t0:.3f} | /plan_merge answered: {e.plan.message} |")
     stop = stop_metrics(recording, model)
     if event:
         align, dock = event.plan.alignment_duration, event.plan.docking_duration
@@ -204,8 +201,8 @@ def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> 
             t = np.array(recording.joint_time[positioner.name]) - t0
             positions = np.array(recording.joint_position[positioner.name])
             velocities = np.array(recording.joint_velocity[positioner.name])
-            for k, axis in enumerate("xyz"):
-                axes[0].plot(t, positions[:, k] * 1e3, label=f"{positioner.name}_{axis}")
+            for k, joint in enumerate(positioner.joint_names):
+                axes[0].plot(t, positions[:, k] * 1e3, label=joint)
                 axes[1].plot(t, velocities[:, k] * 1e3)
         axes[1].axhline(v_max.max() * 1e3, color="r", ls="--", label="v_max")
         axes[1].axhline(-v_max.max() * 1e3, color="r", ls="--")
@@ -271,7 +268,8 @@ def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> 
             "## Supervision margin",
             "",
             "Longest silence of a watched signal (peer heartbeats, force feed) a driver saw while following, "
-            "counted on its own running time; a silence above the heartbeat timeout (50 ms by default) stops.",
+            "counted on its own running time; a silence above the cell's heartbeat timeout "
+            f"({model.supervision.heartbeat_timeout * 1e3:g} ms) stops.",
             "",
             "| driver | longest silence ms | loops following |",
             "|---|---|---|",

@@ -20,7 +20,7 @@ from merging_core.system_model import ConfigError, default_model_path, load_mode
 from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import MergeRequest
 from merging_interfaces.srv import PlanMerge
-from merging_ros.conversions import pose_from_msg, pose_to_msg
+from merging_ros.conversions import pose_from_msg, pose_to_msg, seconds
 from merging_ros.topics import EXECUTE_MERGE_ACTION, PLAN_MERGE_SERVICE
 
 from .merge_client import MergeClient, progress_line
@@ -48,7 +48,7 @@ def build_request(args) -> PlanMerge.Request:
 
 def plan_table(plan) -> str:
     lines = [
-        f"{plan.message}: total {plan.duration.sec + plan.duration.nanosec * 1e-9:.3f} s "
+        f"{plan.message}: total {seconds(plan.duration):.3f} s "
         f"(align {plan.alignment_duration:.3f} s, dock {plan.docking_duration:.3f} s)",
         f"{'axis':<16}{'travel mm':>20}{'v mm/s':>9}{'limit':>7}{'a mm/s2':>9}{'F N':>10}{'limit N':>9}",
     ]

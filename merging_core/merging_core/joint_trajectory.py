@@ -84,20 +84,32 @@ class JointTrajectory:
         return AxisState(self.positions[k], self.velocities[k], self.accelerations[k])
 
 
+@dataclass(frozen=True)
+class ReceivedTrajectory:
+    """A trajectory_msgs/JointTrajectory's content as received, before validation: per point, one value per joint
+    in joint_names order (velocities, accelerations, efforts may be empty lists); times in s after stamp."""
+
+    joint_names: list[str]
+    stamp: float  # s; 0 = start on receipt
+    times: list[float]
+    positions: list[list[float]]  # m
+    velocities: list[list[float]]  # m/s
+    accelerations: list[list[float]]  # m/s^2
+    efforts: list[list[float]] | None = None  # N, the planned axis forces
+
+
 def accept_trajectory(
-    joint_names: list[str],
+    received: ReceivedTrajectory,
     expected_joints: list[str],
-    stamp: float,
-    times: list[float],
-    positions: list[list[float]],
-    velocities: list[list[float]],
-    accelerations: list[list[float]],
+    stroke: tuple[np.ndarray, np.ndarray],
     now: float,
     state: AxisState,
-    stroke: tuple[np.ndarray, np.ndarray],
-    efforts: list[list[float]] | None = None,
 ) -> JointTrajectory:
-    """Validate a trajectory message's content and return it in expected_joints order; stamp 0 means now."""
+    """Validate a received trajectory against this driver's joints and stroke (m) and return it in expected_joints
+    order, starting now (s) if its stamp is 0; raises RejectedTrajectoryError naming the value and the rule."""
+    joint_names, stamp, times = received.joint_names, received.stamp, received.times
+    positions, velocities, accelerations = received.positions, received.velocities, received.accelerations
+    efforts = received.efforts
     if not joint_names:
         raise RejectedTrajectoryError("joint_names is empty")
     if sorted(joint_names) != sorted(expected_joints) or len(set(joint_names)) != len(joint_names):

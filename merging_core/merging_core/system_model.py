@@ -35,12 +35,36 @@ class AxisLimits:
 
 
 @dataclass(frozen=True)
+class Supervision:
+    """What makes the drivers stop the cell: following error beyond path_tolerance (m); a peer's heartbeat or the
+    force feed silent for heartbeat_timeout (s; also the simulated drives' communication watchdog); an axis force
+    departing from the planned one by internal_force_alarm (N)."""
+
+    path_tolerance: float = 2e-4
+    heartbeat_timeout: float = 0.05
+    internal_force_alarm: float = 1000.0
+
+
+SUPERVISION_FIELDS = ("path_tolerance", "heartbeat_timeout", "internal_force_alarm")
+
+
+@dataclass(frozen=True)
 class Positioner:
     """A 3-axis positioner: ball-joint centre in the part frame (m) and its x, y, z axes."""
 
     name: str
     ball_joint: np.ndarray
     axes: tuple[AxisLimits, AxisLimits, AxisLimits]
+
+    @property
+    def joint_names(self) -> list[str]:
+        """<name>_x, <name>_y, <name>_z."""
+        return [f"{self.name}_{axis}" for axis in AXIS_NAMES]
+
+    @property
+    def stroke(self) -> tuple[np.ndarray, np.ndarray]:
+        """(3,) lower and (3,) upper stroke ends of x, y, z, m (axis coordinates)."""
+        return np.array([a.stroke_min for a in self.axes]), np.array([a.stroke_max for a in self.axes])
 
     @property
     def slider_mass_matrix(self) -> np.ndarray:
@@ -51,7 +75,8 @@ class Positioner:
 
 @dataclass(frozen=True)
 class SystemModel:
-    """Part (mass kg, inertia kg m^2 about the CoM in part axes), gravity (m/s^2), positioners, nominal pose."""
+    """Part (mass kg, inertia kg m^2 about the CoM in part axes), gravity (m/s^2), positioners, nominal pose, and
+    the supervision limits of its drivers."""
 
     part_mass: float
     part_inertia: np.ndarray
@@ -59,11 +84,12 @@ class SystemModel:
     positioners: tuple[Positioner, ...]
     nominal_position: np.ndarray
     nominal_rotation: Rotation
+    supervision: Supervision = Supervision()
 
     @property
     def joint_names(self) -> list[str]:
         """positioner_<i>_<x|y|z>, the order of every 12-vector."""
-        return [f"{p.name}_{axis}" for p in self.positioners for axis in AXIS_NAMES]
+        return [name for p in self.positioners for name in p.joint_names]
 
     @property
     def ball_joints(self) -> np.ndarray:
@@ -159,7 +185,7 @@ def _rotation(quaternion: np.ndarray, key: str) -> Rotation:
 def model_from_dict(data: dict) -> SystemModel:
     """Validate a parsed system file and build the model; raises ConfigError naming the key."""
     data = _mapping(data, "<root>")
-    _reject_unknown(data, ("part", "gravity", "nominal_pose", "axis_defaults", "positioners"), "<root>")
+    _reject_unknown(data, ("part", "gravity", "nominal_pose", "axis_defaults", "positioners", "supervision"), "<root>")
     part = _mapping(_require(data, "part", "<root>"), "part")
     _reject_unknown(part, ("mass", "inertia"), "part")
     mass = _number(_require(part, "mass", "part"), "part.mass", positive=True)
@@ -228,7 +254,13 @@ def model_from_dict(data: dict) -> SystemModel:
         raise ConfigError(
             "positioners: ball joints are collinear; the part's rotation about that line is not controlled"
         )
+    supervision_fields = _mapping(data.get("supervision", {}), "supervision")
+    _reject_unknown(supervision_fields, SUPERVISION_FIELDS, "supervision")
+    supervision = Supervision(
+        **{name: _number(value, f"supervision.{name}", positive=True) for name, value in supervision_fields.items()}
+    )
     return SystemModel(
+        supervision=supervision,
         part_mass=mass,
         part_inertia=inertia,
         gravity=gravity,

@@ -16,5 +16,5 @@ def test_zero_takes_the_default_and_the_tolerance_decides():
 
 @pytest.mark.parametrize("position, orientation", [(-1e-4, 0.0), (0.0, -1.0), (math.nan, 0.0), (0.0, math.inf)])
 def test_bad_tolerances_are_refused_naming_the_value(position, orientation):
-    with pytest.raises(ValueError, match="goal_(position|orientation)_tolerance = "):
+    with pytest.raises(ValueError, match=r"goal_(position|orientation)_tolerance = "):
         GoalTolerance.requested(position, orientation)

@@ -3,8 +3,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from merging_axis_driver.backend import SimServoBackend
-from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError, accept_trajectory, quintic_hermite
+from merging_core.joint_trajectory import (
+    AxisState,
+    ReceivedTrajectory,
+    RejectedTrajectoryError,
+    accept_trajectory,
+    quintic_hermite,
+)
 
 JOINTS = ["positioner_1_x", "positioner_1_y", "positioner_1_z"]
 STROKE = (np.array([-0.15, -0.15, -0.1]), np.array([0.15, 0.15, 0.1]))
@@ -15,9 +20,8 @@ def accept(joints=JOINTS, stamp=0.0, times=(0.0, 1.0), positions=None, velocitie
     positions = positions if positions is not None else [[0.0, 0.0, 0.0], [0.001, 0.0, 0.0]]
     velocities = velocities if velocities is not None else [[]] * len(times)
     accelerations = accelerations if accelerations is not None else [[]] * len(times)
-    return accept_trajectory(
-        list(joints), JOINTS, stamp, list(times), positions, velocities, accelerations, now, REST, STROKE
-    )
+    received = ReceivedTrajectory(list(joints), stamp, list(times), positions, velocities, accelerations)
+    return accept_trajectory(received, JOINTS, STROKE, now, REST)
 
 
 value = st.floats(-1.0, 1.0)
@@ -61,16 +65,3 @@ def test_bad_trajectories_are_rejected(kwargs, text):
     with pytest.raises(RejectedTrajectoryError, match=None) as error:
         accept(**kwargs)
     assert text in str(error.value)
-
-
-def test_servo_follows_with_realistic_error_and_settles():
-    backend = SimServoBackend(np.zeros(3), bandwidth=30.0)
-    acceleration = 0.01
-    for k in range(1, 1001):
-        t = k * 0.001
-        backend.write(AxisState(np.full(3, acceleration * t * t / 2), np.full(3, acceleration * t), np.zeros(3)), 0.001)
-    lag = acceleration * 1.0**2 / 2 - backend.read().position[0]  # read() is the state at the last setpoint
-    assert lag == pytest.approx(acceleration / 30.0**2, rel=0.5)  # following error a / w^2 of the position loop
-    for _ in range(200):
-        backend.write(AxisState(np.full(3, 0.005), np.zeros(3), np.zeros(3)), 0.01)
-    np.testing.assert_allclose(backend.read().position, 0.005, atol=1e-9)

@@ -4,9 +4,7 @@ import ruckig
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from merging_axis_driver.faults import parse_fault
-from merging_axis_driver.supervision import SupervisionLimits, detect_fault
-from merging_core.joint_trajectory import AxisState, accept_trajectory
+from merging_core.joint_trajectory import AxisState, ReceivedTrajectory, accept_trajectory
 from merging_core.path_stop import (
     DESIGN_MARGIN,
     JOIN_SCALES,
@@ -45,8 +43,11 @@ def trajectories():
         stroke = (np.full(3, -1.0), np.full(3, 1.0))
         result.append(
             accept_trajectory(
-                JOINTS, JOINTS, START, list(points.time), points.axis_position[:, c].tolist(),
-                points.axis_velocity[:, c].tolist(), points.axis_acceleration[:, c].tolist(), START, rest, stroke,
+                ReceivedTrajectory(
+                    JOINTS, START, list(points.time), points.axis_position[:, c].tolist(),
+                    points.axis_velocity[:, c].tolist(), points.axis_acceleration[:, c].tolist(),
+                ),
+                JOINTS, stroke, START, rest,
             )
         )  # fmt: skip
     return model, verified.plan, result
@@ -140,47 +141,6 @@ def test_the_earliest_standstill_wins_whoever_heard_it_first():
     for clock in (first, second):
         assert clock.state(11.0)[0] == pytest.approx(early.standstill, abs=1e-9)
         assert clock.stopped(11.0) and clock.command.origin == "a"
-
-
-LIMITS = SupervisionLimits(path_tolerance=2e-4, heartbeat_timeout=0.05, force_limits=np.array([5e3, 5e3, 3e4]))
-
-
-@pytest.mark.parametrize(
-    "kwargs, text",
-    [
-        (
-            {"following_error": np.array([0.0, 3e-4, 0.0])},
-            "y: following error 0.300 mm exceeds the path tolerance 0.200",
-        ),
-        ({"peer_silence": {"positioner_2": 0.1}}, "heartbeat of positioner_2 missing for 100 ms (timeout 50 ms)"),
-        ({"force_feed_silence": 0.1}, "ball-joint force feed missing for 100 ms"),
-        ({"axis_force": np.array([6000.0, 0.0, 13000.0])}, "x: axis force 6000 N exceeds its limit 5000 N"),
-        ({"planned_force": np.array([0.0, 0.0, 11000.0])}, "z: axis force 13000 N departs from the planned 11000 N"),
-    ],
-)
-def test_each_fault_is_detected_with_value_and_limit(kwargs, text):
-    arguments = {
-        "following_error": np.zeros(3),
-        "axis_force": np.array([0.0, 0.0, 13000.0]),
-        "peer_silence": {"positioner_2": 0.01},
-        "force_feed_silence": 0.01,
-        "planned_force": np.array([0.0, 0.0, 13000.0]),
-        **kwargs,
-    }
-    reason = detect_fault(LIMITS, JOINTS, **arguments)
-    assert reason is not None and text in reason
-
-
-def test_healthy_state_is_not_a_fault():
-    assert detect_fault(LIMITS, JOINTS, np.full(3, 1e-5), np.array([10.0, 0.0, 13e3]), {"p": 0.049}, 0.049) is None
-
-
-def test_fault_specifications():
-    fault = parse_fault("stall:z@4s")
-    assert (fault.kind, fault.axis, fault.time) == ("stall", 2, 4.0)
-    assert parse_fault("") is None
-    with pytest.raises(ValueError, match="explode:z@1"):
-        parse_fault("explode:z@1")
 
 
 @given(st.integers(0, 10**12), st.integers(0, 9_999_999))

@@ -8,14 +8,9 @@ from merging_core.errors import ErrorCode, PlanningError
 from merging_core.geodesic_path import GeodesicPath
 from merging_core.kinematics import forward_kinematics
 from merging_core.plan import Plan, PlanSegment
-from merging_core.planner import (
-    MergeSpec,
-    bisect_quintic_duration,
-    closed_form_quintic_duration,
-    plan_merge,
-    quintic_bounds,
-)
+from merging_core.planner import MergeSpec, plan_merge
 from merging_core.pose import Pose
+from merging_core.shortest_scaling import bisect_quintic_duration, closed_form_quintic_duration, quintic_bounds
 from merging_core.system_model import model_from_dict
 from merging_core.time_scaling import MIN_PHASE, QuinticScaling, SCurveScaling
 from merging_core.verification import verify_plan

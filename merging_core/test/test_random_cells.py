@@ -1,12 +1,19 @@
 """Properties of planning on random cells (tests/cells.py): no symmetry of the shipped cell to hide a bug."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from merging_core.dynamics import ball_joint_forces, null_space_projector, structure_matrix
+from merging_core.errors import ErrorCode, PlanningError
+from merging_core.force_terms import force_terms
+from merging_core.geodesic_path import GeodesicPath
 from merging_core.planner import MergeSpec, plan_merge
+from merging_core.shortest_scaling import FORCE_GRID
 from merging_core.system_model import ConfigError, model_from_dict
 from tests.cells import merges
 
@@ -55,3 +62,39 @@ def test_an_inertia_no_rigid_body_has_is_refused(config_path):
     data["part"]["inertia"] = [1000.0, 1000.0, 3000.0]
     with pytest.raises(ConfigError, match="triangle inequality"):
         model_from_dict(data)
+
+
+def with_force_limits(model, limits):
+    """model with the 12 axis force limits (N) replaced."""
+    positioners = tuple(
+        dataclasses.replace(
+            p, axes=tuple(dataclasses.replace(a, f_max=float(limits[3 * i + k])) for k, a in enumerate(p.axes))
+        )
+        for i, p in enumerate(model.positioners)
+    )
+    return dataclasses.replace(model, positioners=positioners)
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(merges(angle=0.2, stroke=2.0), st.floats(1e-3, 20.0))
+def test_force_limits_close_to_the_static_load_plan_verified_or_are_refused(merge, steps):
+    """Force limits above the largest static load at the planner's force samples by `steps` times the largest
+    change of that load between two samples: within one step, where the load between the samples may reach the
+    limit, the merge is refused as INFEASIBLE_LIMITS before anything moves; beyond, it is planned and passes the
+    1 kHz verification. Never a plan that fails verification, nor one that takes hours."""
+    model, initial, target = merge
+    static = force_terms(model, GeodesicPath(model, initial, target), np.linspace(0.0, 1.0, FORCE_GRID)).static
+    step = np.abs(np.diff(static, axis=0)).max(axis=0)
+    varying = step > 1e-3  # N; an axis whose static load does not change along the path keeps its limit
+    assume(varying.any())
+    limited = with_force_limits(
+        model, np.where(varying, np.abs(static).max(axis=0) + steps * step, model.axis_limit("f_max"))
+    )
+    try:
+        verified = plan_merge(limited, MergeSpec(initial, target))
+    except PlanningError as error:
+        assert steps < 1.0 and error.code == ErrorCode.INFEASIBLE_LIMITS, error.message
+        assert "reaches its force limit" in error.message
+        return
+    assert steps >= 1.0
+    assert np.all(np.abs(verified.report.points.axis_force) <= limited.axis_limit("f_max"))

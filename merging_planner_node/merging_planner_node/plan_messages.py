@@ -39,7 +39,7 @@ def trajectories(verified: VerifiedPlan, start_time: Time) -> list[JointTrajecto
         msg = JointTrajectory()
         msg.header.stamp = start_time
         msg.header.frame_id = "world"
-        msg.joint_names = [f"{positioner.name}_{axis}" for axis in "xyz"]
+        msg.joint_names = positioner.joint_names
         for k, t in enumerate(times):
             point = JointTrajectoryPoint()
             point.positions = samples.axis_position[k, columns].tolist()

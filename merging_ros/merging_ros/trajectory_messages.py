@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
-from merging_core.joint_trajectory import AxisState, JointTrajectory, accept_trajectory
+from merging_core.joint_trajectory import AxisState, JointTrajectory, ReceivedTrajectory, accept_trajectory
 from merging_core.path_stop import StopCommand, StopRamp
 from merging_interfaces.msg import PathStop as PathStopMsg
 
@@ -18,19 +18,16 @@ def accept_message(
     """accept_trajectory of a message, times in s after epoch_ns (raises RejectedTrajectoryError naming the value
     and the rule)."""
     stamp = msg.header.stamp
-    return accept_trajectory(
-        list(msg.joint_names),
-        joint_names,
-        0.0 if stamp.sec == 0 and stamp.nanosec == 0 else seconds(stamp, epoch_ns),
-        [seconds(p.time_from_start) for p in msg.points],
-        [list(p.positions) for p in msg.points],
-        [list(p.velocities) for p in msg.points],
-        [list(p.accelerations) for p in msg.points],
-        now,
-        state,
-        stroke,
-        [list(p.effort) for p in msg.points],
+    received = ReceivedTrajectory(
+        joint_names=list(msg.joint_names),
+        stamp=0.0 if stamp.sec == 0 and stamp.nanosec == 0 else seconds(stamp, epoch_ns),
+        times=[seconds(p.time_from_start) for p in msg.points],
+        positions=[list(p.positions) for p in msg.points],
+        velocities=[list(p.velocities) for p in msg.points],
+        accelerations=[list(p.accelerations) for p in msg.points],
+        efforts=[list(p.effort) for p in msg.points],
     )
+    return accept_trajectory(received, joint_names, stroke, now, state)
 
 
 def stop_command(msg: PathStopMsg, epoch_ns: int = 0) -> StopCommand:

@@ -14,7 +14,7 @@ from merging_core.system_model import default_model_path, load_model
 from merging_core.watchdog_clock import WatchdogClock
 from merging_interfaces.msg import BallJointForces, JointTrajectoryControllerState
 from merging_interfaces.msg import PathStop as PathStopMsg
-from merging_ros.conversions import pose_to_msg
+from merging_ros.conversions import pose_to_msg, seconds
 from merging_ros.node_runner import PeriodicLoop, run_node
 from merging_ros.topics import (
     BALL_JOINT_FORCES_TOPIC,
@@ -48,7 +48,6 @@ class PartSimNode(Node):
         self.declare_parameter("damping_ratio", 0.7)
         self.declare_parameter("initial_pose", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])  # x y z m, qx qy qz qw
         self.declare_parameter("realtime_priority", 0)  # SCHED_FIFO priority of the loop, 0 = normal scheduling
-        self.declare_parameter("drive_watchdog", 0.05)  # s without a driver's report before its drives go on alone
         self.model = load_model(self.get_parameter("system_file").value)
         values = list(self.get_parameter("initial_pose").value)
         initial = Pose.from_position_quaternion(values[:3], values[3:], "initial_pose")
@@ -64,7 +63,7 @@ class PartSimNode(Node):
         zero = np.zeros(3)
         self.tip_states = [(np.nan, tip, zero, zero) for tip in ball_joint_positions(self.model, initial)]
         self.period = 1.0 / float(self.get_parameter("rate").value)
-        watchdog = DriveWatchdog(float(self.get_parameter("drive_watchdog").value))
+        watchdog = DriveWatchdog(self.model.supervision.heartbeat_timeout)  # the drivers' timeout, from the cell
         quick_stop = self.model.axis_limit("a_stop").reshape(-1, 3)
         self.drives = SimulatedDrives(watchdog, quick_stop)
         self.watchdog_clock = WatchdogClock(self.period)
@@ -103,7 +102,7 @@ class PartSimNode(Node):
         def on_controller_state(msg: JointTrajectoryControllerState) -> None:
             feedback = msg.feedback
             self.tip_states[index] = (
-                msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
+                seconds(msg.header.stamp),
                 base + np.asarray(feedback.positions[:3]),
                 np.asarray(feedback.velocities[:3]),
                 np.asarray(feedback.accelerations[:3]),
@@ -113,8 +112,7 @@ class PartSimNode(Node):
 
     def _trajectory_callback(self, index: int, positioner):
         """The drives of a positioner buffer its trajectory, as their driver accepts it."""
-        joints = [f"{positioner.name}_{axis}" for axis in "xyz"]
-        stroke = (np.array([a.stroke_min for a in positioner.axes]), np.array([a.stroke_max for a in positioner.axes]))
+        joints, stroke = positioner.joint_names, positioner.stroke
 
         def on_trajectory(msg: JointTrajectoryMsg) -> None:
             _, position, _, _ = self.tip_states[index]

@@ -2,7 +2,7 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from merging_core.joint_trajectory import AxisState, accept_trajectory
+from merging_core.joint_trajectory import AxisState, ReceivedTrajectory, accept_trajectory
 from merging_core.path_stop import StopCommand, StopRamp
 from merging_sim.tip_extrapolation import DriveWatchdog, SimulatedDrives
 
@@ -54,11 +54,11 @@ def test_a_silent_drive_follows_its_trajectory_and_the_coordinated_stop():
     positions = np.outer(times, [0.01, 0.0, 0.0])
     velocities = np.tile([0.01, 0.0, 0.0], (21, 1))
     velocities[-1] = 0.0
-    trajectory = accept_trajectory(
-        ["x", "y", "z"], ["x", "y", "z"], 10.0, list(times), positions.tolist(), velocities.tolist(),
-        np.zeros((21, 3)).tolist(), 10.0, AxisState(np.zeros(3), np.zeros(3), np.zeros(3)),
-        (np.full(3, -1.0), np.full(3, 1.0)),
-    )  # fmt: skip
+    received = ReceivedTrajectory(
+        ["x", "y", "z"], 10.0, list(times), positions.tolist(), velocities.tolist(), np.zeros((21, 3)).tolist()
+    )
+    rest = AxisState(np.zeros(3), np.zeros(3), np.zeros(3))
+    trajectory = accept_trajectory(received, ["x", "y", "z"], (np.full(3, -1.0), np.full(3, 1.0)), 10.0, rest)
     drives = SimulatedDrives(WATCHDOG, QUICK_STOP)
     drives.followers[0].follow(trajectory)
     ramp = StopRamp(10.9, 5.0, 100.0)

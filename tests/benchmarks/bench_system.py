@@ -20,13 +20,14 @@ from merging_bringup.merge_client import MergeClient
 from merging_bringup.processes import System
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
+from merging_ros.conversions import seconds
 
 CALLS = 50
 LOOP_PERIOD = 0.01  # s, the drivers' default 100 Hz
 
 
 def stamp(header) -> float:
-    return header.stamp.sec + header.stamp.nanosec * 1e-9
+    return seconds(header.stamp)
 
 
 def peer_loop_jitter(period: float = LOOP_PERIOD, count: int = 500) -> np.ndarray:
@@ -73,8 +74,8 @@ def main() -> None:
         assert all(f.result().plan.success for f in futures)
         peer = peer_loop_jitter()
         plan = client.plan_merge(merge_request("time_optimal", 0.005, 0.002))
-        start = plan.start_time.sec + plan.start_time.nanosec * 1e-9
-        duration = plan.duration.sec + plan.duration.nanosec * 1e-9
+        start = seconds(plan.start_time)
+        duration = seconds(plan.duration)
         while client.now() < start + duration + 1.0:
             time.sleep(0.1)
     finally:

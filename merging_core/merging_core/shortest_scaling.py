@@ -1,0 +1,124 @@
+"""The shortest time scalings of one path under the v, a, jerk and force limits of all 12 axes: the jerk-limited
+S-curve (time_optimal) and the paper's quintic (closed form, and its §3.3 bisection for comparison)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ErrorCode, PlanningError
+from .force_terms import bound_between_samples, check_static_forces, force_terms
+from .geodesic_path import GeodesicPath
+from .system_model import SystemModel
+from .time_scaling import QuinticScaling, SCurveScaling
+
+QUINTIC_GRID = 4001  # tau samples for the closed-form quintic duration
+QUINTIC_MARGIN = 1e-6  # relative, covers the peaks between grid samples
+# relative: the S-curve keeps this far inside v, a and jerk limits, which covers the drivers' interpolation of the
+# trajectory points (its jerk departs from the plan's by ~1e-9 relative on a rotating path)
+S_CURVE_MARGIN = 1e-6
+FORCE_GRID = 129  # path samples for the S-curve's force bounds (bounded between them: bound_between_samples)
+
+
+def time_optimal_scaling(model: SystemModel, path: GeodesicPath, velocity_cap: float = math.inf) -> SCurveScaling:
+    """The S-curve of s with the largest constant (s_dot, s_ddot, s_dddot) bounds that keep every axis within its
+    v, a, jerk and force limits at every s (conservative in the curvature terms, which are ~1e-3 of the total)."""
+    v, a, j = (model.axis_limit(name) * (1.0 - S_CURVE_MARGIN) for name in ("v_max", "a_max", "j_max"))
+    f = model.axis_limit("f_max")
+    d1, d2, d3 = path.derivative_bounds()
+    terms = force_terms(model, path, np.linspace(0.0, 1.0, FORCE_GRID))
+    check_static_forces(model, terms.static, f)
+    static, accel, velocity = (bound_between_samples(x) for x in (terms.static, terms.accel, terms.velocity))
+    if np.any(static >= f):
+        axis = int(np.argmax(static / f))
+        raise PlanningError(
+            ErrorCode.INFEASIBLE_LIMITS,
+            f"{model.joint_names[axis]}: static load up to {static[axis]:.1f} N along the path (bound between "
+            f"{FORCE_GRID} samples) reaches its force limit {f[axis]:.1f} N; no motion can respect it",
+        )
+    moving = d1 > 0.0
+    sd = min(velocity_cap, float(np.min(v[moving] / d1[moving])))
+    with np.errstate(divide="ignore"):
+        sd = min(sd, float(np.min(np.sqrt(0.5 * a / d2))))
+    for _ in range(200):
+        sdd_axes = (a - d2 * sd**2)[moving] / d1[moving]
+        sdd_force = np.where(accel > 0.0, (f - static - velocity * sd**2) / np.where(accel > 0.0, accel, 1.0), np.inf)
+        sdd = float(min(sdd_axes.min(), sdd_force.min()))
+        sddd = float(np.min((j - 3.0 * d2 * sd * sdd - d3 * sd**3)[moving] / d1[moving])) if sdd > 0.0 else -1.0
+        if sdd > 0.0 and sddd > 0.0:
+            return SCurveScaling(sd, sdd, sddd)
+        sd *= 0.5
+    raise PlanningError(
+        ErrorCode.INFEASIBLE_LIMITS, "no time scaling satisfies the acceleration, jerk and force limits"
+    )
+
+
+@dataclass(frozen=True)
+class QuinticBounds:
+    """Per-sample numerators of the quintic's limits as functions of the duration T."""
+
+    velocity: np.ndarray  # |q_dot| = velocity / T
+    acceleration: np.ndarray  # |q_ddot| = acceleration / T^2
+    jerk: np.ndarray  # |q_dddot| = jerk / T^3
+    force_static: np.ndarray  # F = force_static + force_dynamic / T^2
+    force_dynamic: np.ndarray
+
+
+def quintic_bounds(model: SystemModel, path: GeodesicPath, samples: int = QUINTIC_GRID) -> QuinticBounds:
+    tau = np.linspace(0.0, 1.0, samples)
+    u, u1, u2, u3 = QuinticScaling.unit(tau)
+    d = path.axis_derivatives(u)
+    terms = force_terms(model, path, u)
+    return QuinticBounds(
+        velocity=np.abs(d.first * u1[:, None]),
+        acceleration=np.abs(d.first * u2[:, None] + d.second * (u1**2)[:, None]),
+        jerk=np.abs(d.first * u3[:, None] + 3.0 * d.second * (u1 * u2)[:, None] + d.third * (u1**3)[:, None]),
+        force_static=terms.static,
+        force_dynamic=terms.accel * u2[:, None] + terms.velocity * (u1**2)[:, None],
+    )
+
+
+def closed_form_quintic_duration(model: SystemModel, bounds: QuinticBounds) -> float:
+    """Shortest T with every sampled limit met: the maximum of the per-sample closed-form bounds (no search)."""
+    v, a, j, f = (model.axis_limit(name) for name in ("v_max", "a_max", "j_max", "f_max"))
+    check_static_forces(model, bounds.force_static, f)
+    dynamic, static = bounds.force_dynamic, bounds.force_static
+    headroom = np.where(dynamic > 0.0, f - static, f + static)
+    force_t2 = np.abs(dynamic) / headroom
+    return float(
+        max(
+            (bounds.velocity / v).max(),
+            np.sqrt((bounds.acceleration / a).max()),
+            np.cbrt((bounds.jerk / j).max()),
+            np.sqrt(force_t2.max()),
+        )
+    )
+
+
+def quintic_feasible(model: SystemModel, bounds: QuinticBounds, duration: float) -> bool:
+    v, a, j, f = (model.axis_limit(name) for name in ("v_max", "a_max", "j_max", "f_max"))
+    forces = bounds.force_static + bounds.force_dynamic / duration**2
+    return bool(
+        np.all(bounds.velocity / duration <= v)
+        and np.all(bounds.acceleration / duration**2 <= a)
+        and np.all(bounds.jerk / duration**3 <= j)
+        and np.all(np.abs(forces) <= f)
+    )
+
+
+def bisect_quintic_duration(model: SystemModel, bounds: QuinticBounds, relative_tolerance: float = 1e-9) -> float:
+    """The paper's §3.3 search: bisection on t_end until the feasibility boundary is bracketed to the tolerance."""
+    low, high = 1e-3, 1.0
+    while not quintic_feasible(model, bounds, high):
+        low, high = high, 2.0 * high
+        if high > 1e7:
+            raise PlanningError(ErrorCode.INFEASIBLE_LIMITS, "no quintic duration below 1e7 s meets the limits")
+    while high - low > relative_tolerance * high:
+        middle = 0.5 * (low + high)
+        if quintic_feasible(model, bounds, middle):
+            high = middle
+        else:
+            low = middle
+    return high
