@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 import ruckig
@@ -83,6 +85,20 @@ def test_analytic_axis_derivatives_match_finite_differences(model, large_correct
     before, now, after = (plan.sample(t + k * h) for k in (-1, 0, 1))
     np.testing.assert_allclose(now.axis_velocity, (after.axis_position - before.axis_position) / (2 * h), atol=1e-9)
     np.testing.assert_allclose(now.axis_acceleration, (after.axis_velocity - before.axis_velocity) / (2 * h), atol=1e-7)
+
+
+@pytest.mark.parametrize("profile", ["time_optimal", "quintic"])
+def test_jerk_matches_finite_differences_of_the_acceleration(model, large_correction, profile):
+    """Midway between the knots (every jerk switch is one), where the S-curve's jerk is smooth."""
+    plan = plan_merge(model, MergeSpec(large_correction, Pose.identity(), profile)).plan
+    knots = plan.knot_times(0.1)
+    t = 0.5 * (knots[1:] + knots[:-1])
+    h = 1e-5
+    before, now, after = (plan.sample(t + k * h) for k in (-1, 0, 1))
+    differences = (after.axis_acceleration - before.axis_acceleration) / (2 * h)
+    peak = np.abs(now.axis_jerk).max()
+    assert peak > 1e-3  # m/s^3: not trivially zero
+    np.testing.assert_allclose(now.axis_jerk, differences, rtol=0, atol=1e-6 * peak)
 
 
 def test_default_scenario_regression(model, small_correction, large_correction):
@@ -193,3 +209,54 @@ def test_verification_names_axis_limit_time_and_amount(model, small_correction):
     assert error.value.code == ErrorCode.VERIFICATION_FAILED
     message = error.value.message
     assert "positioner_" in message and "exceeds the limit" in message and "at t = " in message and "by " in message
+
+
+def with_axis_limits(model, **fields):
+    """model with the given AxisLimits fields replaced by 12-vectors (joint_names order)."""
+    positioners = tuple(
+        dataclasses.replace(
+            p,
+            axes=tuple(
+                dataclasses.replace(a, **{name: float(values[3 * i + k]) for name, values in fields.items()})
+                for k, a in enumerate(p.axes)
+            ),
+        )
+        for i, p in enumerate(model.positioners)
+    )
+    return dataclasses.replace(model, positioners=positioners)
+
+
+@pytest.mark.parametrize(
+    "limit, peak, text",
+    [
+        ("v_max", "velocity", "|velocity|"),
+        ("a_max", "acceleration", "|acceleration|"),
+        ("j_max", "jerk", "|jerk|"),
+        ("f_max", "force", "|force|"),
+        ("stroke_max", "max_position", "above the stroke limit"),
+    ],
+)
+def test_every_limit_of_the_verification_can_fail_it(model, small_correction, limit, peak, text):
+    """The verified plan re-verified on the cell with one limit just below what the plan reaches fails it."""
+    verified = plan_merge(model, MergeSpec(small_correction, Pose.identity()))
+    reached = getattr(verified.report.peaks, peak)
+    tightened = model.axis_limit(limit).copy()
+    worst = int(np.argmax(np.abs(reached)))
+    tightened[worst] = abs(reached[worst]) * (1.0 - 1e-3)
+    plan = verified.plan
+    with pytest.raises(PlanningError) as error:
+        verify_plan(Plan(with_axis_limits(model, **{limit: tightened}), plan.profile, plan.segments))
+    assert error.value.code == ErrorCode.VERIFICATION_FAILED and text in error.value.message
+    assert model.joint_names[worst] in error.value.message
+
+
+def test_a_plan_for_another_cell_fails_the_final_pose_check(model, small_correction):
+    plan = plan_merge(model, MergeSpec(small_correction, Pose.identity())).plan
+    moved = dataclasses.replace(
+        model.positioners[0], ball_joint=model.positioners[0].ball_joint + np.array([0.0, 0.0, 1e-3])
+    )
+    other = dataclasses.replace(model, positioners=(moved, *model.positioners[1:]))
+    with pytest.raises(PlanningError) as error:
+        verify_plan(Plan(other, plan.profile, plan.segments))
+    assert error.value.code == ErrorCode.VERIFICATION_FAILED
+    assert "final pose misses the target" in error.value.message or "change distance" in error.value.message
