@@ -15,6 +15,7 @@ from datetime import datetime
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from merging_core.goal_tolerance import GoalTolerance
 from merging_core.pose import Pose
@@ -22,7 +23,7 @@ from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import MergeRequest
 from merging_interfaces.srv import PlanMerge
-from merging_ros.conversions import seconds
+from merging_ros.conversions import pose_to_msg, seconds
 
 from .bag_recover import recover
 from .injection import Injection, driver_faults, parse_injection
@@ -59,7 +60,7 @@ def run_injections(system: System, injections: list[Injection], elapsed: float, 
             print(f"\ninjected {key} at t = {elapsed:.2f} s")
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="merging-demo", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -67,12 +68,64 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--profile", default=MergeRequest.PROFILE_TIME_OPTIMAL, choices=["quintic", "time_optimal"])
     parser.add_argument("--bags", default="bags", type=Path, help="folder for the recorded bags")
     parser.add_argument("--inject", action="append", default=[], metavar="FAULT", help=injection_doc)
-    args = parser.parse_args(argv)
+    return parser
+
+
+def execute_and_watch(
+    client: MergeClient, system: System, goal: ExecuteMerge.Goal, injections: list[Injection], target: Pose
+) -> int:
+    """Execute the merge through /execute_merge, inject the faults on time, show the progress, and judge the
+    outcome from the cell's own evidence (measured pose, announced stops): 0 when it is the expected one."""
+    killed = {i.target for i in injections if i.kind == "kill"}
+    injected: set[str] = set()
+    _, result = client.start_merge(goal)
+    client.wait_until(lambda: client.feedback is not None or result.done(), 30.0, "the merge's first feedback")
+    if client.feedback is None:
+        refused = result.result().result
+        print(f"the planner refused (error {refused.plan.error_code}): {refused.error_string}", file=sys.stderr)
+        return 1
+    start, duration = seconds(client.feedback.status.start_time), client.feedback.status.duration
+    print(f"plan of {duration:.2f} s verified; trajectories start at t = 0")
+    end = start + duration + SETTLE_TIME  # also when the planner is gone (kill:planner) and no result comes
+
+    def progress() -> str:
+        return progress_line(client.now() - start, duration, client.part_pose, target, client.peak_internal_force)
+
+    while not result.done() and client.now() < end:
+        run_injections(system, injections, client.now() - start, injected)
+        if system.crashed(killed):
+            raise RuntimeError(f"node process(es) ended early: {system.crashed(killed)}")
+        if client.path_stop is not None:
+            end = min(end, seconds(client.path_stop.header.stamp) + SETTLE_TIME)
+        print(progress(), end="")
+        time.sleep(0.1)
+    print(progress())
+    if result.done():
+        executed = result.result().result
+        print(f"{executed.plan.message}; {executed.error_string}")
+    position_error, angle_error = client.part_pose.distance_to(target)
+    within = GoalTolerance().holds(position_error, angle_error)
+    print(
+        f"final part pose error {position_error * 1e3:.4f} mm, {np.degrees(angle_error):.6f} deg "
+        f"({'within' if within else 'OUTSIDE'} {GoalTolerance().label()})"
+    )
+    stop = client.path_stop
+    if stop is not None:
+        print(f"coordinated stop at t = {seconds(stop.header.stamp) - start:.3f} s by {stop.origin}: {stop.reason}")
+    expect_stop = any(i.stops_the_merge for i in injections)
+    return 0 if (stop is not None if expect_stop else within and stop is None) else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
     model = load_model(args.config)
-    initial = Pose.from_xyz_angles(np.array(MISALIGNMENT_MM) * 1e-3, np.radians(MISALIGNMENT_DEG))
-    target = Pose.identity()
+    nominal = Pose(model.nominal_position, model.nominal_rotation)
+    initial = Pose(
+        nominal.position + np.array(MISALIGNMENT_MM) * 1e-3,
+        Rotation.from_euler("xyz", MISALIGNMENT_DEG, degrees=True) * nominal.rotation,
+    )
     run = datetime.utcnow().strftime("merge_%Y%m%d_%H%M%S")
     log_dir = args.bags.resolve() / f"{run}_logs"
     process_names = ["recorder", "part_sim", "planner"] + [f"driver_{p.name}" for p in model.positioners]
@@ -84,54 +137,21 @@ def main(argv: list[str] | None = None) -> int:
     log_dir.mkdir(parents=True)
     system = System(model, args.config, initial, args.bags.resolve(), run, log_dir, driver_faults(injections))
     print(
-        f"merging demo: part at {MISALIGNMENT_MM} mm, XYZ {MISALIGNMENT_DEG} deg; ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}"
+        f"merging demo: part at {MISALIGNMENT_MM} mm, XYZ {MISALIGNMENT_DEG} deg from the nominal pose; "
+        f"ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}"
     )
     print(f"starting {len(system.nodes)} node processes (logs in {log_dir}) ...")
     system.start()
     client = None
     outcome = 1
-    injected: set[str] = set()
     killed = {i.target for i in injections if i.kind == "kill"}
     try:
         client = MergeClient()
         client.wait_ready([p.name for p in model.positioners])
         print("system ready; executing the merge from the measured part pose")
         goal = ExecuteMerge.Goal(request=merge_request(args.profile, 0.005, 0.002).request)
-        _, result = client.start_merge(goal)
-        client.wait_until(lambda: client.feedback is not None or result.done(), 30.0, "the merge's first feedback")
-        if client.feedback is None:
-            refused = result.result().result
-            print(f"the planner refused (error {refused.plan.error_code}): {refused.error_string}", file=sys.stderr)
-            return 1
-        start, duration = seconds(client.feedback.status.start_time), client.feedback.status.duration
-        print(f"plan of {duration:.2f} s verified; trajectories start at t = 0")
-        end = start + duration + SETTLE_TIME  # the cell's own evidence decides if the planner is gone (kill:planner)
-        while not result.done() and client.now() < end:
-            run_injections(system, injections, client.now() - start, injected)
-            if system.crashed(killed):
-                raise RuntimeError(f"node process(es) ended early: {system.crashed(killed)}")
-            if client.path_stop is not None:
-                end = min(end, seconds(client.path_stop.header.stamp) + SETTLE_TIME)
-            print(
-                progress_line(client.now() - start, duration, client.part_pose, target, client.peak_internal_force),
-                end="",
-            )
-            time.sleep(0.1)
-        print(progress_line(client.now() - start, duration, client.part_pose, target, client.peak_internal_force))
-        if result.done():
-            executed = result.result().result
-            print(f"{executed.plan.message}; {executed.error_string}")
-        position_error, angle_error = client.part_pose.distance_to(target)
-        within = GoalTolerance().holds(position_error, angle_error)
-        print(
-            f"final part pose error {position_error * 1e3:.4f} mm, {np.degrees(angle_error):.6f} deg "
-            f"({'within' if within else 'OUTSIDE'} {GoalTolerance().label()})"
-        )
-        stop = client.path_stop
-        if stop is not None:
-            print(f"coordinated stop at t = {seconds(stop.header.stamp) - start:.3f} s by {stop.origin}: {stop.reason}")
-        expect_stop = any(i.stops_the_merge for i in injections)
-        outcome = 0 if (stop is not None if expect_stop else within and stop is None) else 1
+        goal.request.target_pose = pose_to_msg(nominal)
+        outcome = execute_and_watch(client, system, goal, injections, nominal)
     finally:
         if client is not None:
             client.close()
@@ -143,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     if "recorder" in killed:
         recover(system.bag_directory)
         print("recorder was killed: bag recovered with merging-bag-recover")
-    report = write_report(system.bag_directory)
+    report = write_report(system.bag_directory, args.config)
     print(f"bag:    {system.bag_directory}")
     print(f"report: {report}")
     return outcome

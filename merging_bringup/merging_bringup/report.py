@@ -129,49 +129,92 @@ def lost_messages(recording: MergeRecording) -> dict[str, int]:
     return {topic: int(values[-1] - values[0] + 1 - len(values)) for topic, values in recording.sequences.items()}
 
 
+@dataclass(frozen=True)
+class ReportContext:
+    """What every section of a report reads: the cell, the recording, the executed plan's event (or None), the
+    motion start t0 (s), and the first coordinated stop (or None)."""
+
+    model: object
+    recording: MergeRecording
+    event: object
+    t0: float
+    stop: StopMetrics | None
+
+
 def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> Path:
+    """report.md and its PNG plots next to the bag, from the bag alone (and the cell's YAML)."""
     bag = Path(bag)
     model = load_model(config or default_model_path())
     recording = read_recording(bag, namespace)
     event = executed_plan(recording)
-    lines = [f"# Merge report: {bag.name}", ""]
     t0 = seconds(event.plan.start_time) if event else (recording.part_time[0] if recording.part_time else 0.0)
+    context = ReportContext(model, recording, event, t0, stop_metrics(recording, model))
+    lines = [f"# Merge report: {bag.name}", "", *_timeline(context), *_stop_section(context)]
+    figures = []
+    for section in (_pose_section, _axes_section, _forces_section):
+        section_lines, section_figures = section(context)
+        lines += section_lines
+        figures += section_figures
+    lines += [*_reference_section(context), *_supervision_section(context), *_topics_section(context)]
+    for file_name, figure, caption in figures:
+        figure.tight_layout()
+        figure.savefig(bag / file_name, dpi=90)
+        plt.close(figure)
+        lines += [f"## {caption}", "", f"![{caption}]({file_name})", ""]
+    report = bag / "report.md"
+    report.write_text("\n".join(lines))
+    return report
+
+
+def _timeline(c: ReportContext) -> list[str]:
+    """The plan's answers, the planned phases and the stop, in s from the motion start."""
+    lines = []
     lines += ["## Timeline", "", "| time s (from motion start) | event |", "|---|---|"]
-    for e in recording.plan_events:
-        lines.append(f"| {seconds(e.header.stamp) - t0:.3f} | /plan_merge answered: {e.plan.message} |")
-    stop = stop_metrics(recording, model)
-    if event:
-        align, dock = event.plan.alignment_duration, event.plan.docking_duration
+    for e in c.recording.plan_events:
+        lines.append(f"| {seconds(e.header.stamp) - c.t0:.3f} | /plan_merge answered: {e.plan.message} |")
+    if c.event:
+        align, dock = c.event.plan.alignment_duration, c.event.plan.docking_duration
         lines += ["| 0.000 | motion starts (common start of all 4 trajectories) |"]
         planned = [(align, "standoff reached")] + ([(align + dock, "docked at the target")] if dock > 0 else [])
-        lines += [f"| {t:.3f} | {text} |" for t, text in planned if stop is None or t0 + t < stop.time]
-    if stop is not None:
+        lines += [f"| {t:.3f} | {text} |" for t, text in planned if c.stop is None or c.t0 + t < c.stop.time]
+    if c.stop is not None:
         lines += [
-            f"| {stop.time - t0:.3f} | COORDINATED STOP by {stop.origin}: {stop.reason} |",
-            f"| {stop.time + stop.standstill_after - t0:.3f} | all axes at standstill |",
+            f"| {c.stop.time - c.t0:.3f} | COORDINATED STOP by {c.stop.origin}: {c.stop.reason} |",
+            f"| {c.stop.time + c.stop.standstill_after - c.t0:.3f} | all axes at standstill |",
         ]
     lines.append("")
-    if stop is not None:
+    return lines
+
+
+def _stop_section(c: ReportContext) -> list[str]:
+    """The coordinated stop's figures."""
+    lines = []
+    if c.stop is not None:
         lines += [
             "## Coordinated stop",
             "",
             f"- ramp start to standstill (every axis below {STANDSTILL_VELOCITY * 1e3:.1f} mm/s): "
-            f"{stop.standstill_after * 1e3:.0f} ms",
-            f"- peak internal force from detection on: {stop.peak_internal_force:.0f} N",
-            f"- peak axis force from detection on: {stop.peak_force_ratio * 100:.1f} % of its limit",
+            f"{c.stop.standstill_after * 1e3:.0f} ms",
+            f"- peak internal force from detection on: {c.stop.peak_internal_force:.0f} N",
+            f"- peak axis force from detection on: {c.stop.peak_force_ratio * 100:.1f} % of its limit",
             "",
         ]
 
-    figures = []
-    if recording.part_time and event:
-        target = event.request.target_pose
+    return lines
+
+
+def _pose_section(c: ReportContext) -> tuple[list[str], list]:
+    """The part's pose error to the target, and the result."""
+    lines, figures = [], []
+    if c.recording.part_time and c.event:
+        target = c.event.request.target_pose
         target_position = np.array([target.position.x, target.position.y, target.position.z])
         target_rotation = Rotation.from_quat(
             [target.orientation.x, target.orientation.y, target.orientation.z, target.orientation.w]
         )
-        t = np.array(recording.part_time) - t0
-        position_error = np.linalg.norm(np.array(recording.part_position) - target_position, axis=1)
-        angle_error = (Rotation.from_quat(recording.part_quaternion).inv() * target_rotation).magnitude()
+        t = np.array(c.recording.part_time) - c.t0
+        position_error = np.linalg.norm(np.array(c.recording.part_position) - target_position, axis=1)
+        angle_error = (Rotation.from_quat(c.recording.part_quaternion).inv() * target_rotation).magnitude()
         figure, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
         top.semilogy(t, np.maximum(position_error * 1e3, 1e-6))
         tolerance = GoalTolerance()
@@ -192,15 +235,21 @@ def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> 
             f"- final attitude error: {np.degrees(angle_error[-1]):.6f} deg (goal tolerance {tolerance_deg:g} deg)",
         ]
 
-    if recording.joint_time:
-        v_max = model.axis_limit("v_max")
+    return lines, figures
+
+
+def _axes_section(c: ReportContext) -> tuple[list[str], list]:
+    """Axis positions and velocities."""
+    lines, figures = [], []
+    if c.recording.joint_time:
+        v_max = c.model.axis_limit("v_max")
         figure, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 7))
-        for positioner in model.positioners:
-            if positioner.name not in recording.joint_time:
+        for positioner in c.model.positioners:
+            if positioner.name not in c.recording.joint_time:
                 continue
-            t = np.array(recording.joint_time[positioner.name]) - t0
-            positions = np.array(recording.joint_position[positioner.name])
-            velocities = np.array(recording.joint_velocity[positioner.name])
+            t = np.array(c.recording.joint_time[positioner.name]) - c.t0
+            positions = np.array(c.recording.joint_position[positioner.name])
+            velocities = np.array(c.recording.joint_velocity[positioner.name])
             for k, joint in enumerate(positioner.joint_names):
                 axes[0].plot(t, positions[:, k] * 1e3, label=joint)
                 axes[1].plot(t, velocities[:, k] * 1e3)
@@ -213,14 +262,20 @@ def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> 
         axes[1].legend()
         figures.append(("axes.png", figure, "Axis positions and velocities (limits dashed)"))
 
-    if recording.force_time and event:
-        times = np.array(recording.force_time)
-        simulated = np.array(recording.axis_force)
-        planned = planned_axis_forces(event, times)
-        internal = np.abs(np.array(recording.internal_force)).max(axis=1)
-        t = times - t0
+    return lines, figures
+
+
+def _forces_section(c: ReportContext) -> tuple[list[str], list]:
+    """Simulated against planned axis forces, and the internal force."""
+    lines, figures = [], []
+    if c.recording.force_time and c.event:
+        times = np.array(c.recording.force_time)
+        simulated = np.array(c.recording.axis_force)
+        planned = planned_axis_forces(c.event, times)
+        internal = np.abs(np.array(c.recording.internal_force)).max(axis=1)
+        t = times - c.t0
         figure, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 9))
-        for k, name in enumerate(model.joint_names):
+        for k, name in enumerate(c.model.joint_names):
             if name.endswith("_z"):
                 axes[0].plot(t, simulated[:, k] / 1e3, label=f"{name} sim")
                 axes[0].plot(t, planned[:, k] / 1e3, "--", label=f"{name} plan")
@@ -234,10 +289,10 @@ def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> 
         axes[2].set_xlabel("time s from motion start")
         axes[0].legend(fontsize=6, ncol=2)
         figures.append(("forces.png", figure, "Axis forces, simulated vs planned, and internal force"))
-        static_load = model.part_mass * abs(model.gravity[2]) / 4.0
+        static_load = c.model.part_mass * abs(c.model.gravity[2]) / 4.0
         steady = np.zeros(len(t), dtype=bool)
         phase_start = 0.0
-        for phase in (event.plan.alignment_duration, event.plan.docking_duration):
+        for phase in (c.event.plan.alignment_duration, c.event.plan.docking_duration):
             if phase > 2 * STEADY_MARGIN:
                 steady |= (t >= phase_start + STEADY_MARGIN) & (t <= phase_start + phase - STEADY_MARGIN)
             phase_start += phase
@@ -248,8 +303,14 @@ def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> 
                 f"{deviation / static_load * 100:.2f} % of the static load {static_load:.0f} N (target 2 %)"
             )
         lines.append(f"- peak internal force: {internal.max():.1f} N")
-    if recording.reference_time_ns:
-        peaks = reference_peaks(recording, model)
+    return lines, figures
+
+
+def _reference_section(c: ReportContext) -> list[str]:
+    """Peaks of the executed references against their limits."""
+    lines = []
+    if c.recording.reference_time_ns:
+        peaks = reference_peaks(c.recording, c.model)
         lines += [
             "",
             "## Executed reference",
@@ -262,36 +323,41 @@ def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> 
             f"| peak | {peaks.velocity:.6f} | {peaks.acceleration:.6f} | {peaks.jerk:.6f} | "
             f"{peaks.stop_acceleration:.6f} | {peaks.stop_jerk:.6f} |",
         ]
-    if recording.following_silence:
+    return lines
+
+
+def _supervision_section(c: ReportContext) -> list[str]:
+    """The drivers' longest silences while following."""
+    lines = []
+    if c.recording.following_silence:
         lines += [
             "",
             "## Supervision margin",
             "",
             "Longest silence of a watched signal (peer heartbeats, force feed) a driver saw while following, "
             "counted on its own running time; a silence above the cell's heartbeat timeout "
-            f"({model.supervision.heartbeat_timeout * 1e3:g} ms) stops.",
+            f"({c.model.supervision.heartbeat_timeout * 1e3:g} ms) stops.",
             "",
             "| driver | longest silence ms | loops following |",
             "|---|---|---|",
         ]
         lines += [
             f"| {name} | {max(values) * 1e3:.1f} | {len(values)} |"
-            for name, values in sorted(recording.following_silence.items())
+            for name, values in sorted(c.recording.following_silence.items())
         ]
-    lost = lost_messages(recording)
+    return lines
+
+
+def _topics_section(c: ReportContext) -> list[str]:
+    """Recorded topics and lost messages."""
+    lines = []
+    lost = lost_messages(c.recording)
     lines += ["", "## Recorded topics", "", "| topic | messages | lost (sequence gaps) |", "|---|---|---|"]
     lines += [
-        f"| {topic} | {count} | {lost.get(topic, '')} |" for topic, count in sorted(recording.message_counts.items())
+        f"| {topic} | {count} | {lost.get(topic, '')} |" for topic, count in sorted(c.recording.message_counts.items())
     ]
     lines.append("")
-    for file_name, figure, caption in figures:
-        figure.tight_layout()
-        figure.savefig(bag / file_name, dpi=90)
-        plt.close(figure)
-        lines += [f"## {caption}", "", f"![{caption}]({file_name})", ""]
-    report = bag / "report.md"
-    report.write_text("\n".join(lines))
-    return report
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:
