@@ -13,6 +13,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from trajectory_msgs.msg import JointTrajectoryPoint
 
+from merging_core.dynamics import slider_load
 from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError
 from merging_core.path_stop import StopCommand, StoppingClock, StopRamp, design_stop, ramp_start_ns, trajectory_sampler
 from merging_core.system_model import default_model_path, load_model
@@ -21,6 +22,7 @@ from merging_interfaces.msg import DriverStatus, JointTrajectoryControllerState
 from merging_interfaces.msg import PathStop as PathStopMsg
 from merging_ros.conversions import seconds
 from merging_ros.node_runner import PeriodicLoop, run_node
+from merging_ros.parameters import NodeParameter, declare_parameters
 from merging_ros.topics import (
     BALL_JOINT_WRENCH_TOPIC,
     CONTROLLER_STATE_TOPIC,
@@ -49,38 +51,42 @@ def _point(state: AxisState) -> JointTrajectoryPoint:
     )
 
 
+PARAMETERS = (
+    NodeParameter("positioner", "positioner_1", "the positioner this driver drives (its namespace is <cell>/<it>)"),
+    NodeParameter("system_file", str(default_model_path()), "the cell's system YAML (limits, supervision)"),
+    NodeParameter("loop_rate", 100.0, "Hz of the control loop"),
+    NodeParameter("servo_bandwidth", 100.0, "rad/s of the simulated position loop (SimServoBackend)"),
+    NodeParameter("initial_position", [0.0, 0.0, 0.0], "m, axis coordinates of the simulated axes at start"),
+    NodeParameter("realtime_priority", 0, "SCHED_FIFO priority of the control loop, 0 = normal scheduling"),
+    NodeParameter("fault", "", "simulation only: stall|lag:<x|y|z>@<s after the trajectory start>"),
+)
+
+
 class AxisDriverNode(Node):
     def __init__(self):
         super().__init__("axis_driver")
-        self.declare_parameter("positioner", "positioner_1")
-        self.declare_parameter("system_file", str(default_model_path()))
-        self.declare_parameter("loop_rate", 100.0)  # Hz
-        self.declare_parameter("servo_bandwidth", 100.0)  # rad/s of the simulated position loop
-        self.declare_parameter("initial_position", [0.0, 0.0, 0.0])  # m, axis coordinates of the simulated axes
-        self.declare_parameter("realtime_priority", 0)  # SCHED_FIFO priority of the loop, 0 = normal scheduling
-        self.declare_parameter("fault", "")  # simulation only: stall|lag:<x|y|z>@<s after the trajectory start>
-        self.positioner = self.get_parameter("positioner").value
+        parameters = declare_parameters(self, PARAMETERS)
+        self.positioner = parameters.positioner
         # Times inside this driver are s after this epoch (the clock at start-up, down to 1000 s, so that drivers
         # share it): a reference computed at 1.8e9 s would be off by up to ~0.1 us, its jerk over a loop period by
         # ~2e-5 relative; after the epoch, by ~1e-13 s.
         self.epoch_ns = self.get_clock().now().nanoseconds // EPOCH_NS * EPOCH_NS
-        model = load_model(self.get_parameter("system_file").value)
+        model = load_model(parameters.system_file)
         names = [p.name for p in model.positioners]
         index = names.index(self.positioner)
         axes = model.positioners[index].axes
-        self.slider_masses = np.diag(model.positioners[index].slider_mass_matrix)
-        self.slider_weight = -axes[2].slider_mass * model.gravity
+        self.positioner_model, self.gravity = model.positioners[index], model.gravity
         self.stroke = model.positioners[index].stroke
         self.joint_names = model.positioners[index].joint_names
-        self.period = 1.0 / float(self.get_parameter("loop_rate").value)
+        self.period = 1.0 / float(parameters.loop_rate)
         # e-stop limits of all 12 axes, in model.joint_names order: a coordinated stop keeps every axis within them
         self.a_stop, self.j_stop = model.axis_limit("a_stop"), model.axis_limit("j_stop")
         self.positioner_names = names
         self.limits = SupervisionLimits.of(model.supervision, np.array([a.f_max for a in axes]))
-        self.fault = parse_fault(self.get_parameter("fault").value)
+        self.fault = parse_fault(parameters.fault)
         self.backend = SimServoBackend(
-            np.array(self.get_parameter("initial_position").value, dtype=float),
-            bandwidth=float(self.get_parameter("servo_bandwidth").value),
+            np.array(parameters.initial_position, dtype=float),
+            bandwidth=float(parameters.servo_bandwidth),
         )
         self.trajectory = None
         self.peer_trajectories = {}  # positioner -> its accepted JointTrajectory, for designing stops of all 12 axes
@@ -116,9 +122,7 @@ class AxisDriverNode(Node):
                     self._peer_trajectory_callback(positioner),
                     TRAJECTORY_WATCH_QOS,
                 )
-        self.loop = PeriodicLoop(
-            self, self.period, self._control_step, int(self.get_parameter("realtime_priority").value)
-        )
+        self.loop = PeriodicLoop(self, self.period, self._control_step, int(parameters.realtime_priority))
         self.loop.start()
         self.get_logger().info(f"ready: {self.positioner} at {1.0 / self.period:.0f} Hz")
 
@@ -228,7 +232,7 @@ class AxisDriverNode(Node):
         self.backend.write(reference, elapsed)
         measured = self.backend.read()
         # Axis drive force (eq. 8): slider inertia, the ram's weight, and the force the part sim reports at the joint.
-        axis_force = self.slider_masses * measured.acceleration + self.slider_weight + self.ball_joint_force
+        axis_force = slider_load(self.positioner_model, self.gravity, measured.acceleration) + self.ball_joint_force
         clock = self.watchdog_clock
         peer_silence = {peer: clock.silence(peer, heard, now) for peer, heard in self.peer_heartbeats.items()}
         feed = self.force_feed_time

@@ -10,6 +10,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from merging_ros.node_runner import run_node
+from merging_ros.parameters import NodeParameter, declare_parameters
 
 from .bag_writer import BagWriter, qos_to_dict
 
@@ -19,18 +20,23 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
+PARAMETERS = (
+    NodeParameter("bag_root", "bags", "folder of the bags"),
+    NodeParameter("run_name", "", "the bag's name; empty: merge_<UTC date and time>"),
+    NodeParameter("discovery_period", 0.2, "s between looks for new topics"),
+)
+
+
 class RecorderNode(Node):
     def __init__(self):
         super().__init__("recorder")
-        self.declare_parameter("bag_root", "bags")
-        self.declare_parameter("run_name", "")  # default: merge_<UTC date and time>
-        self.declare_parameter("discovery_period", 0.2)  # s between looks for new topics
-        run = self.get_parameter("run_name").value or datetime.utcnow().strftime("merge_%Y%m%d_%H%M%S")
-        self.bag = BagWriter(Path(self.get_parameter("bag_root").value) / run)
+        parameters = declare_parameters(self, PARAMETERS)
+        run = parameters.run_name or datetime.utcnow().strftime("merge_%Y%m%d_%H%M%S")
+        self.bag = BagWriter(Path(parameters.bag_root) / run)
         self.cell_prefix = self.get_namespace().rstrip("/") + "/"  # records its own cell's topics
         self.subscriptions_by_topic = {}
         self.skipped_topics = set()
-        self.create_timer(float(self.get_parameter("discovery_period").value), self._discover)
+        self.create_timer(float(parameters.discovery_period), self._discover)
         self.get_logger().info(f"ready: recording into {self.bag.directory}")
 
     def _discover(self) -> None:

@@ -15,6 +15,7 @@ import numpy as np
 
 from merging_core.cli_arguments import attach_signed_values, docking_axis
 from merging_core.errors import PlanningError
+from merging_core.plan_export import AXIS_TABLE_FIELDS, axis_table
 from merging_core.pose import Pose, parse_mm_zxz_deg, parse_si_quaternion
 from merging_core.system_model import ConfigError, default_model_path, load_model
 from merging_interfaces.action import ExecuteMerge
@@ -47,17 +48,13 @@ def build_request(args) -> PlanMerge.Request:
 
 
 def plan_table(plan) -> str:
+    """A MergePlan's durations and axis peaks, as merging-plan prints them."""
+    axes = {peak.joint_name: {name: getattr(peak, name) for name in AXIS_TABLE_FIELDS} for peak in plan.axis_peaks}
     lines = [
         f"{plan.message}: total {seconds(plan.duration):.3f} s "
         f"(align {plan.alignment_duration:.3f} s, dock {plan.docking_duration:.3f} s)",
-        f"{'axis':<16}{'travel mm':>20}{'v mm/s':>9}{'limit':>7}{'a mm/s2':>9}{'F N':>10}{'limit N':>9}",
+        *axis_table(axes),
     ]
-    for peak in plan.axis_peaks:
-        lines.append(
-            f"{peak.joint_name:<16}{peak.min_position * 1e3:>9.3f} ..{peak.max_position * 1e3:>8.3f}"
-            f"{peak.peak_velocity * 1e3:>9.3f}{peak.velocity_limit * 1e3:>7.1f}{peak.peak_acceleration * 1e3:>9.3f}"
-            f"{peak.peak_force:>10.1f}{peak.force_limit:>9.0f}"
-        )
     return "\n".join(lines)
 
 

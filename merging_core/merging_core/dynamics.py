@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .kinematics import lever_arms
-from .system_model import SystemModel
+from .system_model import Positioner, SystemModel
 
 
 def structure_matrix(model: SystemModel, rotation_matrices: np.ndarray) -> np.ndarray:
@@ -32,14 +32,18 @@ def structure_matrix(model: SystemModel, rotation_matrices: np.ndarray) -> np.nd
     return matrix
 
 
+def slider_load(positioner: Positioner, gravity: np.ndarray, axis_accelerations: np.ndarray) -> np.ndarray:
+    """(..., 3) M_i q_ddot_i - m_iz g: what one positioner's drives spend on its own sliders, N (x carries y
+    carries z: slider_mass_matrix), from its (..., 3) axis accelerations (m/s^2) and gravity (3,) m/s^2."""
+    masses = np.diag(positioner.slider_mass_matrix)
+    return masses * np.asarray(axis_accelerations, dtype=float) - positioner.axes[2].slider_mass * np.asarray(gravity)
+
+
 def slider_loads(model: SystemModel, axis_accelerations: np.ndarray, gravity: bool = True) -> np.ndarray:
-    """(n, 4, 3) M_i q_ddot_i - m_iz g: what each drive spends on its own sliders, N."""
+    """(n, 4, 3) slider_load of every positioner from (n, 12) axis accelerations (without gravity if not gravity)."""
     accelerations = np.asarray(axis_accelerations, dtype=float).reshape(-1, 4, 3)
-    masses = np.array([np.diag(p.slider_mass_matrix) for p in model.positioners])
-    loads = masses[None] * accelerations
-    if gravity:
-        loads = loads - model.slider_masses_z[None, :, None] * model.gravity[None, None, :]
-    return loads
+    g = model.gravity if gravity else np.zeros(3)
+    return np.stack([slider_load(p, g, accelerations[:, i]) for i, p in enumerate(model.positioners)], axis=1)
 
 
 def part_wrench(

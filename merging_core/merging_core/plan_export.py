@@ -80,15 +80,27 @@ def to_json(verified: VerifiedPlan) -> str:
     return json.dumps(document)
 
 
-def summary_text(verified: VerifiedPlan) -> str:
-    """Human-readable table: positions in mm, velocities in mm/s, forces in N; margins in % of the limit."""
-    summary = summary_dict(verified)
+AXIS_TABLE_FIELDS = (
+    "min_position",
+    "max_position",
+    "peak_velocity",
+    "velocity_limit",
+    "peak_acceleration",
+    "acceleration_limit",
+    "peak_jerk",
+    "jerk_limit",
+    "peak_force",
+    "force_limit",
+)
+
+
+def axis_table(axes: dict[str, dict]) -> list[str]:
+    """Lines of the per-axis peaks table (travel mm, v mm/s, a mm/s^2, jerk mm/s^3, force N; the margin in % of the
+    nearest limit) from joint name -> {AXIS_TABLE_FIELDS: SI value} (summary_dict's axes, or a MergePlan's)."""
     lines = [
-        f"profile {summary['profile']}: duration {summary['duration']:.3f} s "
-        f"(align {summary['alignment_duration']:.3f} s, dock {summary['docking_duration']:.3f} s)",
         f"{'axis':<16}{'travel mm':>20}{'v mm/s':>9}{'lim':>6}{'a mm/s2':>9}{'j mm/s3':>9}{'F N':>10}{'lim N':>8}{'margin':>8}",
     ]
-    for joint, axis in summary["axes"].items():
+    for joint, axis in axes.items():
         margin = min(
             1.0 - axis["peak_velocity"] / axis["velocity_limit"],
             1.0 - axis["peak_acceleration"] / axis["acceleration_limit"],
@@ -101,6 +113,17 @@ def summary_text(verified: VerifiedPlan) -> str:
             f"{axis['peak_acceleration'] * 1e3:>9.3f}{axis['peak_jerk'] * 1e3:>9.3f}"
             f"{axis['peak_force']:>10.1f}{axis['force_limit']:>8.0f}{margin * 100:>7.2f}%"
         )
+    return lines
+
+
+def summary_text(verified: VerifiedPlan) -> str:
+    """Human-readable summary: durations, the axis table, the verification."""
+    summary = summary_dict(verified)
+    lines = [
+        f"profile {summary['profile']}: duration {summary['duration']:.3f} s "
+        f"(align {summary['alignment_duration']:.3f} s, dock {summary['docking_duration']:.3f} s)",
+        *axis_table(summary["axes"]),
+    ]
     verification = summary["verification"]
     lines.append(
         f"verification passed: {verification['samples']} samples at {verification['sample_rate']:.0f} Hz, "

@@ -105,11 +105,6 @@ class SystemModel:
         """A field of AxisLimits for all 12 axes, in joint_names order."""
         return np.array([getattr(axis, field) for p in self.positioners for axis in p.axes])
 
-    @property
-    def slider_masses_z(self) -> np.ndarray:
-        """(4,) z-slider (ram) masses, kg: the weight each z drive carries besides the part."""
-        return np.array([p.axes[2].slider_mass for p in self.positioners])
-
 
 def _number(value, key: str, *, positive: bool = False, nonnegative: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):

@@ -26,6 +26,7 @@ from merging_interfaces.msg import BallJointForces, MergePlan, PathStop, PlanMer
 from merging_interfaces.srv import PlanMerge
 from merging_ros.conversions import pose_from_msg, seconds, time_msg
 from merging_ros.node_runner import DrainingMultiThreadedExecutor, GracefulNode, poll_until, run_node
+from merging_ros.parameters import NodeParameter, declare_parameters
 from merging_ros.topics import (
     BALL_JOINT_FORCES_TOPIC,
     EXECUTE_MERGE_ACTION,
@@ -51,17 +52,25 @@ RESULT_KEPT = 60.0  # s a finished goal's result stays fetchable (rclpy keeps ea
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
+PARAMETERS = (
+    NodeParameter("system_file", str(default_model_path()), "the cell's system YAML"),
+    NodeParameter("start_delay", 1.0, "s between the answer and the trajectories' common start"),
+    NodeParameter(
+        "point_period",
+        POINT_PERIOD,
+        "s, longest interval between trajectory points (also placed at every jerk switch; the verification checks "
+        "the drivers' interpolation of exactly these points)",
+    ),
+)
+
+
 class PlannerNode(GracefulNode):
     def __init__(self):
         super().__init__("merging_planner")
-        self.declare_parameter("system_file", str(default_model_path()))
-        self.declare_parameter("start_delay", 1.0)  # s between the answer and the common trajectory start
-        # s, longest interval between trajectory points (also placed at every jerk switch; the verification checks
-        # the drivers' interpolation of exactly these points)
-        self.declare_parameter("point_period", POINT_PERIOD)
-        self.model = load_model(self.get_parameter("system_file").value)
-        self.start_delay = float(self.get_parameter("start_delay").value)
-        self.point_period = float(self.get_parameter("point_period").value)
+        parameters = declare_parameters(self, PARAMETERS)
+        self.model = load_model(parameters.system_file)
+        self.start_delay = float(parameters.start_delay)
+        self.point_period = float(parameters.point_period)
         self._measured_pose, self._measured_time = None, 0.0
         # One merge at a time: an execution is refused with BUSY while one is planned or has not ended.
         self._schedule_lock = threading.Lock()

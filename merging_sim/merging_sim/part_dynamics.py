@@ -20,18 +20,9 @@ from merging_core.dynamics import (
     part_wrench,
     structure_matrix,
 )
-from merging_core.kinematics import lever_arms, skew
+from merging_core.kinematics import lever_arms
 from merging_core.pose import Pose
 from merging_core.system_model import SystemModel
-
-
-def _exp(rotation_vector: np.ndarray) -> np.ndarray:
-    """Rodrigues' formula: the rotation matrix of a rotation vector (rad)."""
-    angle = float(np.linalg.norm(rotation_vector))
-    if angle < 1e-15:
-        return np.eye(3)
-    k = skew(rotation_vector / angle)
-    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
 
 
 @dataclass
@@ -111,7 +102,7 @@ class CompliantPart:
             state.velocity = state.velocity + h * (model.gravity + forces.sum(axis=0) / model.part_mass)
             state.angular_velocity = state.angular_velocity + h * np.linalg.solve(inertia, torque)
             state.position = state.position + h * state.velocity
-            state.rotation = _exp(state.angular_velocity * h) @ state.rotation
+            state.rotation = Rotation.from_rotvec(state.angular_velocity * h).as_matrix() @ state.rotation
         self.joint_forces = forces
 
     def internal_forces(self) -> tuple[np.ndarray, np.ndarray]:

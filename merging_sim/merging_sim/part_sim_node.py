@@ -7,6 +7,7 @@ from geometry_msgs.msg import PoseStamped, Vector3, WrenchStamped
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
+from merging_core.dynamics import slider_loads
 from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError
 from merging_core.kinematics import ball_joint_positions
 from merging_core.pose import Pose
@@ -16,6 +17,7 @@ from merging_interfaces.msg import BallJointForces, JointTrajectoryControllerSta
 from merging_interfaces.msg import PathStop as PathStopMsg
 from merging_ros.conversions import pose_to_msg, seconds
 from merging_ros.node_runner import PeriodicLoop, run_node
+from merging_ros.parameters import NodeParameter, declare_parameters
 from merging_ros.topics import (
     BALL_JOINT_FORCES_TOPIC,
     BALL_JOINT_WRENCH_TOPIC,
@@ -39,30 +41,35 @@ PAUSE = 0.2
 RESUME_WAIT = 0.1  # s after a pause that the step waits for every driver's fresh report
 
 
+PARAMETERS = (
+    NodeParameter("system_file", str(default_model_path()), "the cell's system YAML"),
+    NodeParameter("rate", 100.0, "Hz of integration steps and publishing"),
+    NodeParameter("stiffness", 1e7, "N/m per axis of each ball joint (10 N/um)"),
+    NodeParameter("damping_ratio", 0.7, "of the ball-joint compliance"),
+    NodeParameter("initial_pose", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], "x y z m, qx qy qz qw of the part at start"),
+    NodeParameter("realtime_priority", 0, "SCHED_FIFO priority of the loop, 0 = normal scheduling"),
+)
+
+
 class PartSimNode(Node):
     def __init__(self):
         super().__init__("part_sim")
-        self.declare_parameter("system_file", str(default_model_path()))
-        self.declare_parameter("rate", 100.0)  # Hz of integration steps and publishing
-        self.declare_parameter("stiffness", 1e7)  # N/m per axis of each ball joint (10 N/um)
-        self.declare_parameter("damping_ratio", 0.7)
-        self.declare_parameter("initial_pose", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])  # x y z m, qx qy qz qw
-        self.declare_parameter("realtime_priority", 0)  # SCHED_FIFO priority of the loop, 0 = normal scheduling
-        self.model = load_model(self.get_parameter("system_file").value)
-        values = list(self.get_parameter("initial_pose").value)
+        parameters = declare_parameters(self, PARAMETERS)
+        self.model = load_model(parameters.system_file)
+        values = list(parameters.initial_pose)
         initial = Pose.from_position_quaternion(values[:3], values[3:], "initial_pose")
         self.part = CompliantPart(
             self.model,
             initial,
-            stiffness=float(self.get_parameter("stiffness").value),
-            damping_ratio=float(self.get_parameter("damping_ratio").value),
+            stiffness=float(parameters.stiffness),
+            damping_ratio=float(parameters.damping_ratio),
         )
         self.names = [p.name for p in self.model.positioners]
         # Per tip (stamp s, position m, velocity m/s, acceleration m/s^2), each replaced whole by one assignment:
         # the loop thread reads them while the executor thread writes.
         zero = np.zeros(3)
         self.tip_states = [(np.nan, tip, zero, zero) for tip in ball_joint_positions(self.model, initial)]
-        self.period = 1.0 / float(self.get_parameter("rate").value)
+        self.period = 1.0 / float(parameters.rate)
         watchdog = DriveWatchdog(self.model.supervision.heartbeat_timeout)  # the drivers' timeout, from the cell
         quick_stop = self.model.axis_limit("a_stop").reshape(-1, 3)
         self.drives = SimulatedDrives(watchdog, quick_stop)
@@ -92,7 +99,7 @@ class PartSimNode(Node):
             self.create_publisher(WrenchStamped, positioner_topic(n, BALL_JOINT_WRENCH_TOPIC), STATE_QOS)
             for n in self.names
         ]
-        self.loop = PeriodicLoop(self, self.period, self._step, int(self.get_parameter("realtime_priority").value))
+        self.loop = PeriodicLoop(self, self.period, self._step, int(parameters.realtime_priority))
         self.loop.start()
         self.get_logger().info(f"ready: part of {self.model.part_mass:.0f} kg on {len(self.names)} ball joints")
 
@@ -191,8 +198,7 @@ class PartSimNode(Node):
         self.sequence += 1
         msg.header.stamp, msg.header.frame_id = stamp, "world"
         msg.force = [Vector3(x=float(f[0]), y=float(f[1]), z=float(f[2])) for f in forces]
-        ram_weight = np.zeros((4, 3))
-        ram_weight[:, 2] = -self.model.slider_masses_z * self.model.gravity[2]
+        ram_weight = slider_loads(self.model, np.zeros(12))[0]  # the sliders at rest: their weight
         msg.axis_force = (forces + ram_weight).reshape(12).tolist()
         msg.min_norm_axis_force = (moving + ram_weight.reshape(12)).tolist()
         msg.internal_force = internal.tolist()
