@@ -1,6 +1,5 @@
 """The whole cell in simulation, as `make demo` runs it: separate node processes, a merge from the measured pose,
-the bag read back by two independent readers (rosbags, mcap-ros2-support), clean exits.
-A machine that stalls a control loop can stop a merge: the measured rate is in tests/conftest.py."""
+the bag read back by two independent readers (rosbags, mcap-ros2-support), clean exits."""
 
 import subprocess
 import sys

@@ -7,7 +7,7 @@ from merging_core.system_model import Supervision
 
 JOINTS = ["x", "y", "z"]
 
-LIMITS = SupervisionLimits.of(Supervision(), np.array([5e3, 5e3, 3e4]))  # 0.2 mm, 150 ms, 1 kN
+LIMITS = SupervisionLimits.of(Supervision(), np.array([5e3, 5e3, 3e4]))  # 0.2 mm, 50 ms, 1 kN
 
 
 @pytest.mark.parametrize(
@@ -17,8 +17,8 @@ LIMITS = SupervisionLimits.of(Supervision(), np.array([5e3, 5e3, 3e4]))  # 0.2 m
             {"following_error": np.array([0.0, 3e-4, 0.0])},
             "y: following error 0.300 mm exceeds the path tolerance 0.200",
         ),
-        ({"peer_silence": {"positioner_2": 0.2}}, "heartbeat of positioner_2 missing for 200 ms (timeout 150 ms)"),
-        ({"force_feed_silence": 0.2}, "ball-joint force feed missing for 200 ms"),
+        ({"peer_silence": {"positioner_2": 0.1}}, "heartbeat of positioner_2 missing for 100 ms (timeout 50 ms)"),
+        ({"force_feed_silence": 0.1}, "ball-joint force feed missing for 100 ms"),
         ({"axis_force": np.array([6000.0, 0.0, 13000.0])}, "x: axis force 6000 N exceeds its limit 5000 N"),
         ({"planned_force": np.array([0.0, 0.0, 11000.0])}, "z: axis force 13000 N departs from the planned 11000 N"),
     ],

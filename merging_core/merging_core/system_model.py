@@ -41,10 +41,7 @@ class Supervision:
     departing from the planned one by internal_force_alarm (N)."""
 
     path_tolerance: float = 2e-4
-    # 3 x the longest stall of a control process measured on the 2-core test VM (~50 ms, vCPU pauses): a shorter
-    # timeout made false stops there; the drives execute their buffered trajectory meanwhile, so a driver silent
-    # this long changes nothing in the motion. An isolated real-time core allows less.
-    heartbeat_timeout: float = 0.15
+    heartbeat_timeout: float = 0.05
     internal_force_alarm: float = 1000.0
 
 
