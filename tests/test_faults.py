@@ -1,5 +1,6 @@
 """Faults injected into the running simulated cell (`merging-demo --inject`): each ends in the documented safe
-behaviour, proven from the recorded bag."""
+behaviour, proven from the recorded bag.
+A machine that stalls a control loop can stop a merge: the measured rate is in tests/conftest.py."""
 
 import subprocess
 import sys

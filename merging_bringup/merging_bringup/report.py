@@ -19,6 +19,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from merging_core.goal_tolerance import GoalTolerance
+from merging_core.path_stop import minimum_stop_time
 from merging_core.system_model import default_model_path, load_model
 from merging_ros.conversions import seconds
 
@@ -45,6 +46,7 @@ def planned_axis_forces(event, times: np.ndarray) -> np.ndarray:
 
 
 STANDSTILL_VELOCITY = 1e-4  # m/s: 1 % of the axis speed limit
+RESTING_REFERENCE = 1e-9  # m/s: a reference this slow is at rest
 
 
 @dataclass(frozen=True)
@@ -124,6 +126,53 @@ def reference_peaks(recording: MergeRecording, model) -> ReferencePeaks:
     return ReferencePeaks(**peaks)
 
 
+@dataclass(frozen=True)
+class StopAxis:
+    """One axis in a coordinated stop, from its executed reference (controller_state)."""
+
+    joint: str
+    velocity: float  # m/s at the ramp start
+    minimum_stop: float  # s: its own shortest stop within a_stop and j_stop from its state at the ramp start
+    peak_acceleration: float  # |a| / a_stop from the ramp start on
+    peak_jerk: float  # |jerk| / j_stop from the ramp start on (finite differences of the accelerations)
+    standstill: float  # s from the ramp start until its reference is at rest
+
+
+def stop_axes(recording: MergeRecording, model) -> list[StopAxis]:
+    """Every recorded axis in the first coordinated stop; empty without a stop."""
+    if not recording.path_stops:
+        return []
+    ramp_ns = round(recording.path_stops[0][0] * 1e9)
+    a_stop, j_stop = model.axis_limit("a_stop"), model.axis_limit("j_stop")
+    axes = []
+    for name, stamps in sorted(recording.reference_time_ns.items()):
+        positioner = next(p for p in model.positioners if p.name == name)
+        times = np.array(stamps, dtype=np.int64)
+        velocity, acceleration = (
+            np.array(recording.reference_velocity[name]),
+            np.array(recording.reference_acceleration[name]),
+        )
+        before, after = times < ramp_ns, times >= ramp_ns
+        if not before.any() or not after.any():
+            continue
+        jerk = np.abs(np.diff(acceleration, axis=0)) / (np.diff(times)[:, None] * 1e-9)
+        for k, joint in enumerate(positioner.joint_names):
+            limit = model.joint_names.index(joint)
+            at = np.flatnonzero(before)[-1]
+            resting = after & (np.abs(velocity[:, k]) < RESTING_REFERENCE)
+            axes.append(
+                StopAxis(
+                    joint,
+                    float(velocity[at, k]),
+                    minimum_stop_time(velocity[at, k], acceleration[at, k], a_stop[limit], j_stop[limit]),
+                    float(np.abs(acceleration[after, k]).max() / a_stop[limit]),
+                    float(jerk[after[1:], k].max() / j_stop[limit]),
+                    float((times[resting][0] - ramp_ns) * 1e-9) if resting.any() else float("inf"),
+                )
+            )
+    return axes
+
+
 def lost_messages(recording: MergeRecording) -> dict[str, int]:
     """Sequence-number gaps per topic that carries one."""
     return {topic: int(values[-1] - values[0] + 1 - len(values)) for topic, values in recording.sequences.items()}
@@ -199,6 +248,26 @@ def _stop_section(c: ReportContext) -> list[str]:
             f"- peak axis force from detection on: {c.stop.peak_force_ratio * 100:.1f} % of its limit",
             "",
         ]
+        axes = stop_axes(c.recording, c.model)
+        if axes:
+            standstill = max(axis.standstill for axis in axes)
+            shortest = max(axis.minimum_stop for axis in axes)
+            lines += [
+                f"- executed references at rest {standstill * 1e3:.0f} ms after the ramp start; the shortest stop "
+                f"any one axis allows from its state then is {shortest * 1e3:.0f} ms (a lower bound for the "
+                f"path-consistent stop): ratio {standstill / shortest:.3f}"
+                if shortest > 0.0
+                else "",
+                "",
+                "| axis | v at ramp start mm/s | its shortest stop ms | peak a / a_stop | peak jerk / j_stop | at rest ms |",
+                "|---|---|---|---|---|---|",
+            ]
+            lines += [
+                f"| {a.joint} | {a.velocity * 1e3:.3f} | {a.minimum_stop * 1e3:.0f} | {a.peak_acceleration:.4f} | "
+                f"{a.peak_jerk:.4f} | {a.standstill * 1e3:.0f} |"
+                for a in axes
+            ]
+            lines.append("")
 
     return lines
 

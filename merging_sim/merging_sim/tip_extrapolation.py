@@ -20,7 +20,7 @@ from merging_core.path_stop import StopCommand, StoppingClock
 
 @dataclass(frozen=True)
 class DriveWatchdog:
-    timeout: float = 0.05  # s without a report before the drive goes on by itself
+    timeout: float  # s without a report before the drive goes on by itself (the cell's heartbeat timeout)
 
 
 class DriveFollower:
