@@ -72,11 +72,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def execute_and_watch(
-    client: MergeClient, system: System, goal: ExecuteMerge.Goal, injections: list[Injection], target: Pose
+    client: MergeClient,
+    system: System,
+    goal: ExecuteMerge.Goal,
+    injections: list[Injection],
+    killed: set[str],
+    target: Pose,
 ) -> int:
     """Execute the merge through /execute_merge, inject the faults on time, show the progress, and judge the
-    outcome from the cell's own evidence (measured pose, announced stops): 0 when it is the expected one."""
-    killed = {i.target for i in injections if i.kind == "kill"}
+    outcome from the cell's own evidence (measured pose, announced stops): 0 when it is the expected one. killed:
+    the processes the injections kill (their end is no crash)."""
     injected: set[str] = set()
     _, result = client.start_merge(goal)
     client.wait_until(lambda: client.feedback is not None or result.done(), 30.0, "the merge's first feedback")
@@ -151,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         print("system ready; executing the merge from the measured part pose")
         goal = ExecuteMerge.Goal(request=merge_request(args.profile, 0.005, 0.002).request)
         goal.request.target_pose = pose_to_msg(nominal)
-        outcome = execute_and_watch(client, system, goal, injections, nominal)
+        outcome = execute_and_watch(client, system, goal, injections, killed, nominal)
     finally:
         if client is not None:
             client.close()

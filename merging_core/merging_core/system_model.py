@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,7 +46,7 @@ class Supervision:
     internal_force_alarm: float = 1000.0
 
 
-SUPERVISION_FIELDS = ("path_tolerance", "heartbeat_timeout", "internal_force_alarm")
+SUPERVISION_FIELDS = tuple(f.name for f in dataclasses.fields(Supervision))
 
 
 @dataclass(frozen=True)
