@@ -1,31 +1,36 @@
-"""axis_driver_node: one positioner's driver. Follows /positioner_<i>/joint_trajectory with
-joint_trajectory_controller semantics, streams setpoints to a backend at loop_rate, publishes joint_states."""
+"""axis_driver_node: one positioner's driver, the bridge between ROS and its drives. It accepts
+/positioner_<i>/joint_trajectory with joint_trajectory_controller semantics, forwards it to the drives, grants them
+movement authority over it every loop step (merging_core.movement_authority), supervises what they report and the
+peer drivers, and publishes joint_states, controller_state and its status. The drives execute; the driver never
+moves an axis by itself, so a stall of this process shorter than the heartbeat timeout changes nothing in the motion."""
 
 from __future__ import annotations
 
 import collections
+import threading
 
 import numpy as np
-from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
-from trajectory_msgs.msg import JointTrajectoryPoint
 
-from merging_core.dynamics import slider_load
 from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError
+from merging_core.movement_authority import AUTHORITY_MARGIN, AuthorityGrant, authority_start_ns
 from merging_core.path_stop import StopCommand, StoppingClock, StopRamp, design_stop, ramp_start_ns, trajectory_sampler
 from merging_core.system_model import default_model_path, load_model
 from merging_core.watchdog_clock import WatchdogClock
-from merging_interfaces.msg import DriverStatus, JointTrajectoryControllerState
+from merging_interfaces.msg import DriveCommand, DriverStatus, JointTrajectoryControllerState
 from merging_interfaces.msg import PathStop as PathStopMsg
-from merging_ros.conversions import seconds
+from merging_ros.conversions import clock_epoch_ns, seconds, time_msg
 from merging_ros.node_runner import PeriodicLoop, run_node
 from merging_ros.parameters import NodeParameter, declare_parameters
 from merging_ros.topics import (
-    BALL_JOINT_WRENCH_TOPIC,
     CONTROLLER_STATE_TOPIC,
+    DRIVE_COMMAND_TOPIC,
+    DRIVE_STATE_TOPIC,
+    DRIVE_TRAJECTORY_QOS,
+    DRIVE_TRAJECTORY_TOPIC,
     DRIVER_STATUS_TOPIC,
     JOINT_STATES_TOPIC,
     JOINT_TRAJECTORY_TOPIC,
@@ -35,30 +40,17 @@ from merging_ros.topics import (
     cell_name,
     positioner_topic,
 )
-from merging_ros.trajectory_messages import accept_message, stop_command
+from merging_ros.trajectory_messages import accept_message, authority_grant, drive_command, stop_command
 
-from .backend import SimServoBackend
-from .faults import LAG_FACTOR, parse_fault
 from .supervision import SupervisionLimits, detect_fault
 
-EPOCH_NS = 1000 * 1_000_000_000
-MAX_LOOP_GAP = 0.25  # s: a longer stall of this process is not caught up by the simulated servo
-
-
-def _point(state: AxisState) -> JointTrajectoryPoint:
-    return JointTrajectoryPoint(
-        positions=state.position.tolist(), velocities=state.velocity.tolist(), accelerations=state.acceleration.tolist()
-    )
-
+DRIVE_FEED = "drive feed"  # the watched signal of this driver's own drives
 
 PARAMETERS = (
     NodeParameter("positioner", "positioner_1", "the positioner this driver drives (its namespace is <cell>/<it>)"),
     NodeParameter("system_file", str(default_model_path()), "the cell's system YAML (limits, supervision)"),
-    NodeParameter("loop_rate", 100.0, "Hz of the control loop"),
-    NodeParameter("servo_bandwidth", 100.0, "rad/s of the simulated position loop (SimServoBackend)"),
-    NodeParameter("initial_position", [0.0, 0.0, 0.0], "m, axis coordinates of the simulated axes at start"),
-    NodeParameter("realtime_priority", 0, "SCHED_FIFO priority of the control loop, 0 = normal scheduling"),
-    NodeParameter("fault", "", "simulation only: stall|lag:<x|y|z>@<s after the trajectory start>"),
+    NodeParameter("loop_rate", 50.0, "Hz of the supervision loop and of the movement-authority grants"),
+    NodeParameter("realtime_priority", 0, "SCHED_FIFO priority of the loop, 0 = normal scheduling"),
 )
 
 
@@ -67,15 +59,11 @@ class AxisDriverNode(Node):
         super().__init__("axis_driver")
         parameters = declare_parameters(self, PARAMETERS)
         self.positioner = parameters.positioner
-        # Times inside this driver are s after this epoch (the clock at start-up, down to 1000 s, so that drivers
-        # share it): a reference computed at 1.8e9 s would be off by up to ~0.1 us, its jerk over a loop period by
-        # ~2e-5 relative; after the epoch, by ~1e-13 s.
-        self.epoch_ns = self.get_clock().now().nanoseconds // EPOCH_NS * EPOCH_NS
+        self.epoch_ns = clock_epoch_ns(self.get_clock().now().nanoseconds)
         model = load_model(parameters.system_file)
         names = [p.name for p in model.positioners]
         index = names.index(self.positioner)
         axes = model.positioners[index].axes
-        self.positioner_model, self.gravity = model.positioners[index], model.gravity
         self.stroke = model.positioners[index].stroke
         self.joint_names = model.positioners[index].joint_names
         self.period = 1.0 / float(parameters.loop_rate)
@@ -83,39 +71,42 @@ class AxisDriverNode(Node):
         self.a_stop, self.j_stop = model.axis_limit("a_stop"), model.axis_limit("j_stop")
         self.positioner_names = names
         self.limits = SupervisionLimits.of(model.supervision, np.array([a.f_max for a in axes]))
-        self.fault = parse_fault(parameters.fault)
-        self.backend = SimServoBackend(
-            np.array(parameters.initial_position, dtype=float),
-            bandwidth=float(parameters.servo_bandwidth),
-        )
+        self.authority_lead = model.supervision.authority_lead
         self.trajectory = None
         self.peer_trajectories = {}  # positioner -> its accepted JointTrajectory, for designing stops of all 12 axes
         self.clock = StoppingClock()
+        self.authority = None  # (ramp start ns, StopRamp): the newest authority designed
         self.heard_stops = collections.deque()  # StopCommands heard, not yet adopted (executor thread appends)
-        self.fault_injected = False
-        self.hold_position = self.backend.read().position
-        self.ball_joint_force = np.zeros(3)
-        self.force_feed_time = None
-        self.peer_heartbeats = {}
-        self.last_loop_time = None
+        self.drive_state = None  # the drives' newest report (JointTrajectoryControllerState), replaced whole
+        self.peer_commands = {}  # positioner -> (stamp s, AuthorityGrant | None) of its newest DriveCommand
         self.watchdog_clock = WatchdogClock(self.period)
         self.longest_silence = 0.0
         self.sequence = 0
+        self.command_sequence = 0
         self.status = (DriverStatus.IDLE, "no trajectory")
+        self.lock = threading.Lock()  # a new trajectory replaces the old one between two control steps
         self.joint_state_publisher = self.create_publisher(JointState, JOINT_STATES_TOPIC, STATE_QOS)
         self.controller_state_publisher = self.create_publisher(
             JointTrajectoryControllerState, CONTROLLER_STATE_TOPIC, STATE_QOS
         )
         self.status_publisher = self.create_publisher(DriverStatus, DRIVER_STATUS_TOPIC, STATE_QOS)
+        self.drive_trajectory_publisher = self.create_publisher(
+            JointTrajectoryMsg, DRIVE_TRAJECTORY_TOPIC, DRIVE_TRAJECTORY_QOS
+        )
+        self.drive_command_publisher = self.create_publisher(DriveCommand, DRIVE_COMMAND_TOPIC, STATE_QOS)
         path_stop_topic = cell_name(self.get_namespace(), PATH_STOP_TOPIC)
         self.stop_publisher = self.create_publisher(PathStopMsg, path_stop_topic, STATE_QOS)
         self.create_subscription(JointTrajectoryMsg, JOINT_TRAJECTORY_TOPIC, self._on_trajectory, 10)
-        self.create_subscription(WrenchStamped, BALL_JOINT_WRENCH_TOPIC, self._on_ball_joint_wrench, 10)
+        self.create_subscription(JointTrajectoryControllerState, DRIVE_STATE_TOPIC, self._on_drive_state, STATE_QOS)
         self.create_subscription(PathStopMsg, path_stop_topic, self._on_path_stop, 10)
         for peer, positioner in zip(names, model.positioners, strict=True):
             if peer != self.positioner:
-                status_topic = cell_name(self.get_namespace(), positioner_topic(peer, DRIVER_STATUS_TOPIC))
-                self.create_subscription(DriverStatus, status_topic, self._on_peer_status, 10)
+                self.create_subscription(
+                    DriveCommand,
+                    cell_name(self.get_namespace(), positioner_topic(peer, DRIVE_COMMAND_TOPIC)),
+                    self._peer_command_callback(peer),
+                    STATE_QOS,
+                )
                 self.create_subscription(
                     JointTrajectoryMsg,
                     cell_name(self.get_namespace(), positioner_topic(peer, JOINT_TRAJECTORY_TOPIC)),
@@ -129,19 +120,50 @@ class AxisDriverNode(Node):
     def _now(self) -> float:
         return (self.get_clock().now().nanoseconds - self.epoch_ns) * 1e-9
 
-    def _on_ball_joint_wrench(self, msg: WrenchStamped) -> None:
-        force = msg.wrench.force
-        self.ball_joint_force = np.array([force.x, force.y, force.z])
-        self.force_feed_time = seconds(msg.header.stamp, self.epoch_ns)
+    def _measured(self) -> AxisState:
+        """The drives' newest actual state (at rest before their first report: the drives hold)."""
+        state = self.drive_state
+        position = np.zeros(3) if state is None else np.asarray(state.feedback.positions, dtype=float)
+        return AxisState(position, np.zeros(3), np.zeros(3))
 
-    def _on_peer_status(self, msg: DriverStatus) -> None:
-        self.peer_heartbeats[msg.positioner] = seconds(msg.header.stamp, self.epoch_ns)
+    def _on_drive_state(self, msg: JointTrajectoryControllerState) -> None:
+        """Bridge the drives' report to the public topics, stamped when the drives sampled it."""
+        self.drive_state = msg
+        feedback = msg.feedback
+        state = JointState(
+            name=self.joint_names,
+            position=list(feedback.positions),
+            velocity=list(feedback.velocities),
+            effort=list(feedback.effort),
+        )
+        state.header.stamp = msg.header.stamp
+        self.joint_state_publisher.publish(state)
+        trajectory = self.trajectory
+        rate = 1.0 if trajectory is None else self.clock.state(seconds(msg.header.stamp, self.epoch_ns))[1]
+        controller = JointTrajectoryControllerState(
+            joint_names=self.joint_names,
+            speed_scaling_factor=rate,
+            reference=msg.reference,
+            feedback=msg.feedback,
+            output=msg.output,
+            error=msg.error,
+        )
+        controller.header.stamp = msg.header.stamp
+        self.controller_state_publisher.publish(controller)
+
+    def _peer_command_callback(self, peer: str):
+        def on_peer_command(msg: DriveCommand) -> None:
+            self.peer_commands[peer] = (seconds(msg.header.stamp, self.epoch_ns), authority_grant(msg, self.epoch_ns))
+
+        return on_peer_command
 
     def _on_path_stop(self, msg: PathStopMsg) -> None:
         self.heard_stops.append(stop_command(msg, self.epoch_ns))
 
     def _accept(self, msg: JointTrajectoryMsg, joint_names: list[str], stroke, state: AxisState):
-        return accept_message(msg, joint_names, stroke, self._now(), state, self.epoch_ns)
+        # A trajectory stamped 0 ("start now") starts AUTHORITY_MARGIN after receipt: the time its drives need to
+        # buffer it and hear their first authority.
+        return accept_message(msg, joint_names, stroke, self._now() + AUTHORITY_MARGIN, state, self.epoch_ns)
 
     def _peer_trajectory_callback(self, positioner):
         peer, joints, stroke = positioner.name, positioner.joint_names, positioner.stroke
@@ -157,14 +179,18 @@ class AxisDriverNode(Node):
 
     def _on_trajectory(self, msg: JointTrajectoryMsg) -> None:
         try:
-            trajectory = self._accept(msg, self.joint_names, self.stroke, self.backend.read())
+            trajectory = self._accept(msg, self.joint_names, self.stroke, self._measured())
         except RejectedTrajectoryError as error:
             self.get_logger().error(f"trajectory rejected: {error}")
             self.status = (self.status[0], f"trajectory rejected: {error}")
             return
-        self.clock = StoppingClock()
-        self.trajectory = trajectory
-        self.status = (DriverStatus.FOLLOWING, f"trajectory of {trajectory.times[-1]:.3f} s accepted")
+        forwarded = JointTrajectoryMsg(joint_names=list(msg.joint_names), points=list(msg.points))
+        forwarded.header = msg.header
+        forwarded.header.stamp = time_msg(round(trajectory.start_time * 1e9) + self.epoch_ns)
+        with self.lock:
+            self.clock, self.authority, self.trajectory = StoppingClock(), None, trajectory
+            self.drive_trajectory_publisher.publish(forwarded)
+            self.status = (DriverStatus.FOLLOWING, f"trajectory of {trajectory.times[-1]:.3f} s accepted")
 
     def _stop_sampler(self, trajectory):
         """The velocity, acceleration and jerk of every axis whose trajectory shares this one's start, on the
@@ -196,63 +222,99 @@ class AxisDriverNode(Node):
             f"coordinated stop ({command.ramp.duration * 1e3:.0f} ms from {command.ramp.start:.3f} s): {reason}"
         )
 
-    def _reference(self, now: float) -> AxisState:
-        trajectory = self.trajectory
-        if trajectory is None:
-            return AxisState(self.hold_position, np.zeros(3), np.zeros(3))
-        if self.fault is not None and not self.fault_injected and now - trajectory.start_time >= self.fault.time:
-            self.backend.inject(self.fault.kind, self.fault.axis, LAG_FACTOR)
-            self.fault_injected = True
-            self.get_logger().warning(f"simulated fault injected: {self.fault}")
-        tau, rate, rate_change = self.clock.state(now)
-        state = trajectory.sample(tau)
-        reference = AxisState(
-            state.position, state.velocity * rate, state.acceleration * rate**2 + state.velocity * rate_change
-        )
+    def _extend_authority(self, now_ns: int) -> None:
+        """Move the authority's end to the newest grid instant authority_lead ahead, designed once per instant."""
+        start_ns = authority_start_ns(now_ns, self.authority_lead)
+        if self.authority is None or self.authority[0] != start_ns:
+            sample, a_stop, j_stop = self._stop_sampler(self.trajectory)
+            self.authority = (start_ns, design_stop((start_ns - self.epoch_ns) * 1e-9, sample, a_stop, j_stop))
+        self.clock.extend(self.authority[1], (now_ns - self.epoch_ns) * 1e-9)
+
+    def _grant(self) -> AuthorityGrant:
+        command = self.clock.command
+        start = self.trajectory.start_time
+        if command is not None:
+            return AuthorityGrant(start, command.ramp, True, command.origin, command.reason)
+        return AuthorityGrant(start, self.clock.ramp, False)
+
+    def _advance_state(self, now: float) -> None:
+        """The status the clock implies: finished at the trajectory's end, holding at a standstill before it."""
+        tau = self.clock.state(now)[0]
         if self.clock.stopped(now):
-            self.trajectory = None
             command = self.clock.command
-            self.status = (DriverStatus.HOLDING, f"stopped on the path: {command.origin}: {command.reason}")
-            reference = AxisState(reference.position, np.zeros(3), np.zeros(3))
-        elif tau >= trajectory.end_time:
+            why = "movement authority ran out" if command is None else f"{command.origin}: {command.reason}"
+            self.status = (DriverStatus.HOLDING, f"stopped on the path: {why}")
             self.trajectory = None
+        elif tau >= self.trajectory.end_time:
             self.status = (DriverStatus.IDLE, "trajectory finished")
-        self.hold_position = reference.position
-        return reference
+            self.trajectory = None
 
     def _control_step(self) -> None:
+        with self.lock:
+            self._control_step_locked()
+
+    def _control_step_locked(self) -> None:
         clock_now = self.get_clock().now()
         now = (clock_now.nanoseconds - self.epoch_ns) * 1e-9
         self.watchdog_clock.tick(now)
         self._follow_stops(now, clock_now)
-        reference = self._reference(now)
-        # The simulated servo advances by the real elapsed time, so that it keeps pace with the wall clock.
-        elapsed = self.period if self.last_loop_time is None else min(max(now - self.last_loop_time, 0.0), MAX_LOOP_GAP)
-        self.last_loop_time = now
-        self.backend.write(reference, elapsed)
-        measured = self.backend.read()
-        # Axis drive force (eq. 8): slider inertia, the ram's weight, and the force the part sim reports at the joint.
-        axis_force = slider_load(self.positioner_model, self.gravity, measured.acceleration) + self.ball_joint_force
+        trajectory = self.trajectory
+        if trajectory is not None:
+            if self.clock.command is None:
+                self._extend_authority(clock_now.nanoseconds)
+            self.drive_command_publisher.publish(
+                drive_command(self._grant(), self.command_sequence, clock_now.nanoseconds, self.epoch_ns)
+            )
+        else:
+            idle = DriveCommand(sequence=self.command_sequence)  # no trajectory: a heartbeat that grants nothing
+            idle.header.stamp = clock_now.to_msg()
+            self.drive_command_publisher.publish(idle)
+        self.command_sequence += 1
+        self._supervise(now, clock_now)
+        if self.trajectory is not None:
+            self._advance_state(now)
+        self._publish_status(clock_now.to_msg(), now)
+
+    def _supervise(self, now: float, clock_now) -> None:
+        """Watch the drives' reports and the peers' heartbeats; any fault starts a coordinated stop."""
         clock = self.watchdog_clock
-        peer_silence = {peer: clock.silence(peer, heard, now) for peer, heard in self.peer_heartbeats.items()}
-        feed = self.force_feed_time
-        feed_silence = None if feed is None else clock.silence("ball_joint_wrench", feed, now)
+        peer_silence = {peer: clock.silence(peer, heard, now) for peer, (heard, _) in self.peer_commands.items()}
+        state = self.drive_state
+        feed_silence = None
+        if state is not None:
+            feed_silence = clock.silence(DRIVE_FEED, seconds(state.header.stamp, self.epoch_ns), now)
         self.longest_silence = max([*peer_silence.values(), feed_silence or 0.0])
         trajectory = self.trajectory
         # Supervision guards the motion: it is armed from the trajectory's common start, before which all axes hold.
-        if trajectory is not None and self.clock.command is None and now >= trajectory.start_time:
-            reason = detect_fault(
-                self.limits,
-                self.joint_names,
-                reference.position - measured.position,
-                axis_force,
-                peer_silence,
-                feed_silence,
-                trajectory.planned_effort(now),
-            )
-            if reason is not None:
-                self._request_stop(now, clock_now, reason)
-        self._publish(clock_now.to_msg(), now, reference, measured, axis_force)
+        if trajectory is None or self.clock.command is not None or now < trajectory.start_time or state is None:
+            return
+        sampled = seconds(state.header.stamp, self.epoch_ns)
+        reason = detect_fault(
+            self.limits,
+            self.joint_names,
+            np.asarray(state.error.positions, dtype=float),
+            np.asarray(state.feedback.effort, dtype=float),
+            peer_silence,
+            feed_silence,
+            trajectory.planned_effort(sampled) if sampled >= trajectory.start_time else None,
+        )
+        if reason is None:
+            return
+        lost = self._lost_peer_authority(peer_silence, trajectory)
+        if lost is not None:
+            self._announce_stop(now, lost, reason)  # stop where the lost driver's drives stop
+        else:
+            self._request_stop(now, clock_now, reason)
+
+    def _lost_peer_authority(self, peer_silence: dict[str, float], trajectory) -> StopRamp | None:
+        """The ramp a silent peer's drives follow (its last authority or stop for this trajectory), if any."""
+        ramps = []
+        for peer, silence in peer_silence.items():
+            _, grant = self.peer_commands[peer]
+            same_trajectory = grant is not None and abs(grant.trajectory_start - trajectory.start_time) < 1e-6
+            if silence > self.limits.heartbeat_timeout and same_trajectory:
+                ramps.append(grant.ramp)
+        return min(ramps, key=lambda ramp: ramp.standstill, default=None)
 
     def _request_stop(self, now: float, clock_now, reason: str) -> None:
         """Design the shortest stop within every known axis' e-stop limits, to begin at ramp_start_ns (STOP_LEAD
@@ -261,7 +323,13 @@ class AxisDriverNode(Node):
             return
         start_ns = ramp_start_ns(clock_now.nanoseconds)
         sample, a_stop, j_stop = self._stop_sampler(self.trajectory)
-        ramp = design_stop((start_ns - self.epoch_ns) * 1e-9, sample, a_stop, j_stop)
+        self._announce_stop(now, design_stop((start_ns - self.epoch_ns) * 1e-9, sample, a_stop, j_stop), reason)
+
+    def _announce_stop(self, now: float, ramp: StopRamp, reason: str) -> None:
+        """Publish ramp as the cell's coordinated stop and follow it."""
+        if self.clock.command is not None:
+            return
+        start_ns = round(ramp.start * 1e9) + self.epoch_ns
         msg = PathStopMsg(
             origin=self.get_fully_qualified_name(),
             reason=reason,
@@ -276,29 +344,7 @@ class AxisDriverNode(Node):
         if self.clock.adopt(command, now):
             self._report_stop(command)
 
-    def _publish(self, stamp, now: float, reference: AxisState, measured: AxisState, axis_force: np.ndarray) -> None:
-        state = JointState(
-            name=self.joint_names,
-            position=measured.position.tolist(),
-            velocity=measured.velocity.tolist(),
-            effort=axis_force.tolist(),
-        )
-        state.header.stamp = stamp
-        self.joint_state_publisher.publish(state)
-        rate = self.clock.state(now)[1] if self.trajectory is not None else 1.0
-        controller = JointTrajectoryControllerState(joint_names=self.joint_names, speed_scaling_factor=rate)
-        controller.header.stamp = stamp
-        controller.reference = _point(reference)
-        controller.feedback = _point(measured)
-        controller.output = _point(reference)
-        controller.error = _point(
-            AxisState(
-                reference.position - measured.position,
-                reference.velocity - measured.velocity,
-                reference.acceleration - measured.acceleration,
-            )
-        )
-        self.controller_state_publisher.publish(controller)
+    def _publish_status(self, stamp, now: float) -> None:
         status = DriverStatus(
             positioner=self.positioner,
             sequence=self.sequence,

@@ -1,8 +1,8 @@
 """Fault detection of one driver, ROS-free: any of these starts a coordinated path-consistent stop.
 
 - following error |reference - measured| above the path tolerance on any axis;
-- a peer driver's heartbeat (its DriverStatus) silent for longer than the heartbeat timeout while moving;
-- the ball-joint force feed from the part silent for longer than the timeout while moving;
+- a peer driver's heartbeat (its DriveCommand stream) silent for longer than the heartbeat timeout while moving;
+- the reports of this driver's own drives (the drive feed) silent for longer than the timeout while moving;
 (silences in s, as counted by the watchdog clock: time the watching driver was itself stalled is left out)
 - an axis drive force above its limit;
 - an axis drive force that departs from the planned one by more than the internal-force alarm (the signature of
@@ -40,7 +40,7 @@ def detect_fault(
     following_error: np.ndarray,
     axis_force: np.ndarray,
     peer_silence: dict[str, float],
-    force_feed_silence: float | None,
+    drive_feed_silence: float | None,
     planned_force: np.ndarray | None = None,
 ) -> str | None:
     """A message naming the value and the limit, or None. Lengths in m, forces in N, silences in s."""
@@ -57,9 +57,9 @@ def detect_fault(
                 f"heartbeat of {peer} missing for {silence * 1e3:.0f} ms "
                 f"(timeout {limits.heartbeat_timeout * 1e3:.0f} ms)"
             )
-    if force_feed_silence is not None and force_feed_silence > limits.heartbeat_timeout:
+    if drive_feed_silence is not None and drive_feed_silence > limits.heartbeat_timeout:
         return (
-            f"ball-joint force feed missing for {force_feed_silence * 1e3:.0f} ms "
+            f"drive feed missing for {drive_feed_silence * 1e3:.0f} ms "
             f"(timeout {limits.heartbeat_timeout * 1e3:.0f} ms)"
         )
     if limits.force_limits is not None:
@@ -70,7 +70,7 @@ def detect_fault(
                 f"{joint_names[worst]}: axis force {axis_force[worst]:.0f} N exceeds its limit "
                 f"{limits.force_limits[worst]:.0f} N"
             )
-    if planned_force is not None and force_feed_silence is not None:
+    if planned_force is not None and drive_feed_silence is not None:
         excess = np.abs(axis_force - planned_force)
         worst = int(np.argmax(excess))
         if excess[worst] > limits.internal_force_alarm:

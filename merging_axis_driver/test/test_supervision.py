@@ -1,13 +1,12 @@
 import numpy as np
 import pytest
 
-from merging_axis_driver.faults import parse_fault
 from merging_axis_driver.supervision import SupervisionLimits, detect_fault
 from merging_core.system_model import Supervision
 
 JOINTS = ["x", "y", "z"]
 
-LIMITS = SupervisionLimits.of(Supervision(), np.array([5e3, 5e3, 3e4]))  # 0.2 mm, 50 ms, 1 kN
+LIMITS = SupervisionLimits.of(Supervision(), np.array([5e3, 5e3, 3e4]))  # 0.2 mm, 200 ms, 1 kN
 
 
 @pytest.mark.parametrize(
@@ -17,8 +16,8 @@ LIMITS = SupervisionLimits.of(Supervision(), np.array([5e3, 5e3, 3e4]))  # 0.2 m
             {"following_error": np.array([0.0, 3e-4, 0.0])},
             "y: following error 0.300 mm exceeds the path tolerance 0.200",
         ),
-        ({"peer_silence": {"positioner_2": 0.1}}, "heartbeat of positioner_2 missing for 100 ms (timeout 50 ms)"),
-        ({"force_feed_silence": 0.1}, "ball-joint force feed missing for 100 ms"),
+        ({"peer_silence": {"positioner_2": 0.25}}, "heartbeat of positioner_2 missing for 250 ms (timeout 200 ms)"),
+        ({"drive_feed_silence": 0.25}, "drive feed missing for 250 ms (timeout 200 ms)"),
         ({"axis_force": np.array([6000.0, 0.0, 13000.0])}, "x: axis force 6000 N exceeds its limit 5000 N"),
         ({"planned_force": np.array([0.0, 0.0, 11000.0])}, "z: axis force 13000 N departs from the planned 11000 N"),
     ],
@@ -28,7 +27,7 @@ def test_each_fault_is_detected_with_value_and_limit(kwargs, text):
         "following_error": np.zeros(3),
         "axis_force": np.array([0.0, 0.0, 13000.0]),
         "peer_silence": {"positioner_2": 0.01},
-        "force_feed_silence": 0.01,
+        "drive_feed_silence": 0.01,
         "planned_force": np.array([0.0, 0.0, 13000.0]),
         **kwargs,
     }
@@ -37,12 +36,4 @@ def test_each_fault_is_detected_with_value_and_limit(kwargs, text):
 
 
 def test_healthy_state_is_not_a_fault():
-    assert detect_fault(LIMITS, JOINTS, np.full(3, 1e-5), np.array([10.0, 0.0, 13e3]), {"p": 0.049}, 0.049) is None
-
-
-def test_fault_specifications():
-    fault = parse_fault("stall:z@4s")
-    assert (fault.kind, fault.axis, fault.time) == ("stall", 2, 4.0)
-    assert parse_fault("") is None
-    with pytest.raises(ValueError, match="explode:z@1"):
-        parse_fault("explode:z@1")
+    assert detect_fault(LIMITS, JOINTS, np.full(3, 1e-5), np.array([10.0, 0.0, 13e3]), {"p": 0.199}, 0.199) is None

@@ -10,6 +10,7 @@ import argparse
 import os
 import signal
 import sys
+import threading
 import time
 from datetime import datetime
 from pathlib import Path
@@ -26,7 +27,7 @@ from merging_interfaces.srv import PlanMerge
 from merging_ros.conversions import pose_to_msg, seconds
 
 from .bag_recover import recover
-from .injection import Injection, driver_faults, parse_injection
+from .injection import PROCESS_FAULTS, Injection, drive_faults, parse_injection
 from .injection import __doc__ as injection_doc
 from .merge_client import MergeClient, progress_line
 from .processes import System
@@ -50,12 +51,15 @@ def merge_request(profile: str, standoff: float, creep_speed: float) -> PlanMerg
 
 
 def run_injections(system: System, injections: list[Injection], elapsed: float, done: set[str]) -> None:
-    """Carry out the process faults whose time has come (stall and lag act inside the drivers)."""
+    """Carry out the process faults whose time has come (stall and lag act inside the simulated drives); a pause
+    is resumed by a timer after its duration."""
     for injection in injections:
         key = f"{injection.kind}:{injection.target}"
-        if injection.kind in ("kill", "silence") and elapsed >= injection.time and key not in done:
-            node = system.node(injection.target)
-            node.process.send_signal(signal.SIGKILL if injection.kind == "kill" else signal.SIGSTOP)
+        if injection.kind in PROCESS_FAULTS and elapsed >= injection.time and key not in done:
+            process = system.node(injection.target).process
+            process.send_signal(signal.SIGKILL if injection.kind == "kill" else signal.SIGSTOP)
+            if injection.kind == "pause":
+                threading.Timer(injection.duration, process.send_signal, (signal.SIGCONT,)).start()
             done.add(key)
             print(f"\ninjected {key} at t = {elapsed:.2f} s")
 
@@ -140,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"merging-demo: {error}", file=sys.stderr)
         return 2
     log_dir.mkdir(parents=True)
-    system = System(model, args.config, initial, args.bags.resolve(), run, log_dir, driver_faults(injections))
+    system = System(model, args.config, initial, args.bags.resolve(), run, log_dir, drive_faults(injections))
     print(
         f"merging demo: part at {MISALIGNMENT_MM} mm, XYZ {MISALIGNMENT_DEG} deg from the nominal pose; "
         f"ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}"

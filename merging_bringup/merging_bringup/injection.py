@@ -1,9 +1,10 @@
 """Fault injection for demos and tests of the simulated cell: what to break, where, and when.
 
-  stall:<joint>@<t>     the simulated axis jams (e.g. stall:positioner_2_z@4s)
-  lag:<joint>@<t>       the simulated axis loses bandwidth and feed-forward; its following error grows
-  kill:<process>@<t>    SIGKILL of a node process: driver_positioner_<i>, planner, recorder, part_sim
-  silence:<process>@<t> SIGSTOP of a node process (it stops publishing; resumed before shutdown)
+  stall:<joint>@<t>            the simulated drive's axis jams (e.g. stall:positioner_2_z@4s)
+  lag:<joint>@<t>              the simulated axis loses bandwidth and feed-forward; its following error grows
+  kill:<process>@<t>           SIGKILL of a node process: driver_positioner_<i>, planner, recorder, part_sim
+  silence:<process>@<t>        SIGSTOP of a node process (it stops publishing; resumed before shutdown)
+  pause:<process>@<t>:<d>      SIGSTOP of a node process, SIGCONT d s later (e.g. pause:driver_positioner_2@3s:0.1s)
 t in s after the common motion start.
 """
 
@@ -12,8 +13,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-INJECTION = re.compile(r"^(stall|lag|kill|silence):([a-z0-9_]+)@([0-9.]+)s?$")
-PROCESS_FAULTS = ("kill", "silence")
+INJECTION = re.compile(r"^(stall|lag|kill|silence|pause):([a-z0-9_]+)@([0-9.]+)s?(?::([0-9.]+)s?)?$")
+PROCESS_FAULTS = ("kill", "silence", "pause")
 
 
 @dataclass(frozen=True)
@@ -21,10 +22,13 @@ class Injection:
     kind: str
     target: str
     time: float
+    duration: float = 0.0  # s, of a pause
 
     @property
     def stops_the_merge(self) -> bool:
         """Whether the safe reaction is a coordinated stop (the merge cannot go on) rather than completion."""
+        if self.kind == "pause":
+            return False  # a pause shorter than the heartbeat timeout changes nothing in the motion
         return self.kind in ("stall", "lag") or self.target.startswith("driver_") or self.target == "part_sim"
 
 
@@ -32,19 +36,18 @@ def parse_injection(text: str, joint_names: list[str], process_names: list[str])
     """Raises ValueError naming the text and what is allowed."""
     match = INJECTION.match(text)
     if not match:
-        raise ValueError(f"--inject {text!r}: expected <stall|lag|kill|silence>:<target>@<seconds>")
+        raise ValueError(
+            f"--inject {text!r}: expected <stall|lag|kill|silence>:<target>@<seconds> or pause:<target>@<s>:<s>"
+        )
     kind, target, time = match.group(1), match.group(2), float(match.group(3))
+    if (kind == "pause") != (match.group(4) is not None):
+        raise ValueError(f"--inject {text!r}: a pause, and only a pause, takes a duration (pause:<target>@<s>:<s>)")
     allowed = process_names if kind in PROCESS_FAULTS else joint_names
     if target not in allowed:
         raise ValueError(f"--inject {text!r}: {kind} needs one of {allowed}, got {target!r}")
-    return Injection(kind, target, time)
+    return Injection(kind, target, time, float(match.group(4) or 0.0))
 
 
-def driver_faults(injections: list[Injection]) -> dict[str, str]:
-    """positioner name -> the driver's 'fault' parameter (stall|lag:<axis>@<t>)."""
-    faults = {}
-    for injection in injections:
-        if injection.kind in ("stall", "lag"):
-            positioner, axis = injection.target.rsplit("_", 1)
-            faults[positioner] = f"{injection.kind}:{axis}@{injection.time}"
-    return faults
+def drive_faults(injections: list[Injection]) -> list[str]:
+    """The simulated cell's 'faults' parameter (merging_sim.sim_faults: stall|lag:<joint>@<t>)."""
+    return [f"{i.kind}:{i.target}@{i.time}" for i in injections if i.kind in ("stall", "lag")]

@@ -22,7 +22,6 @@ from merging_ros.conversions import pose_from_msg
 from merging_ros.node_runner import SPIN_TIMEOUT, poll_until
 from merging_ros.topics import (
     BALL_JOINT_FORCES_TOPIC,
-    BALL_JOINT_WRENCH_TOPIC,
     CONTROLLER_STATE_TOPIC,
     EXECUTE_MERGE_ACTION,
     JOINT_STATES_TOPIC,
@@ -135,7 +134,6 @@ class MergeClient:
                     for topic in (
                         JOINT_STATES_TOPIC,
                         JOINT_TRAJECTORY_TOPIC,
-                        BALL_JOINT_WRENCH_TOPIC,
                         CONTROLLER_STATE_TOPIC,
                     )
                 ]

@@ -8,19 +8,15 @@ import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
-from merging_core.kinematics import inverse_kinematics
 from merging_core.pose import Pose
 from merging_core.system_model import SystemModel
 from merging_ros.process_signals import prepare_node_process
 
 
 def cpu_partition() -> tuple[set[int], set[int]]:
-    """(control CPUs, other CPUs): the drivers and the part sim share the last CPU this process may use, the
-    planner, recorder and clients get the rest (all CPUs on a single-CPU machine). On a shared core a pause of
-    that CPU (the VM here pauses vCPUs for up to ~90 ms) freezes every watching and watched node together, so no
-    driver mistakes it for a dead peer; and the planner's bursts of computation cannot delay a control loop."""
+    """(control CPUs, other CPUs): the simulated cell, which executes the motion, gets the last CPU this process may
+    use, the planner, recorder and clients the rest (all CPUs on a single-CPU machine), so that nothing they do
+    can delay a drive's step; the drivers, at real-time priority below the cell's, may run on any."""
     cpus = sorted(os.sched_getaffinity(0))
     control = {cpus[-1]}
     return control, set(cpus[:-1]) or control
@@ -80,7 +76,7 @@ class System:
     bag_root: Path
     run_name: str
     log_dir: Path
-    driver_faults: dict[str, str] = field(default_factory=dict)  # positioner -> simulated fault (see injection)
+    drive_faults: list[str] = field(default_factory=list)  # simulated drive faults (see injection.drive_faults)
     namespace: str = "/"  # the cell's namespace: every node and topic under it, by remapping alone
     nodes: list[NodeProcess] = field(default_factory=list)
 
@@ -91,7 +87,8 @@ class System:
         in_cell = ["-r", f"__ns:={cell or '/'}"]
         system_file = ["-p", f"system_file:={self.system_file}"]
         sim = ["-p", f"initial_pose:={_list([*self.initial.position, *self.initial.quaternion])}"]
-        axes = inverse_kinematics(self.model, self.initial).reshape(4, 3)
+        if self.drive_faults:
+            sim += ["-p", "faults:=[" + ", ".join(repr(fault) for fault in self.drive_faults) + "]"]
         self.nodes.append(
             NodeProcess(
                 "recorder",
@@ -118,17 +115,15 @@ class System:
                 "merging_sim",
             )
         )
-        for positioner, position in zip(self.model.positioners, axes, strict=True):
+        for positioner in self.model.positioners:
             arguments = ["-r", f"__ns:={cell}/{positioner.name}", "-p", f"positioner:={positioner.name}"]
-            arguments += ["-p", f"initial_position:={_list(np.round(position, 12))}", "-p", "realtime_priority:=30"]
-            if positioner.name in self.driver_faults:
-                arguments += ["-p", f"fault:={self.driver_faults[positioner.name]}"]
+            arguments += ["-p", "realtime_priority:=30"]
             self.nodes.append(
                 NodeProcess(
                     f"driver_{positioner.name}",
                     ["axis_driver_node", "--ros-args", *system_file, *arguments],
                     self.log_dir,
-                    control_cpus,
+                    None,
                     "merging_axis_driver",
                 )
             )

@@ -237,12 +237,28 @@ class StopCommand:
 
 
 class StoppingClock:
-    """One driver's trajectory clock: real time until it adopts a stop, then the ramp to the earliest standstill of
-    all the stops it has heard (joining it from its own state when the ramp has already begun)."""
+    """One driver's (or drive's) trajectory clock: real time up to its movement authority's ramp
+    (merging_core.movement_authority), which extend() moves later while all is well; once it adopts a stop, the
+    ramp to the earliest standstill of all the stops it has heard (joining it from its own state when the ramp has
+    already begun). Without authority and without a stop, real time."""
 
     def __init__(self):
         self.command: StopCommand | None = None
         self.ramp: ClockRamp | None = None
+
+    def extend(self, authority: StopRamp, now: float) -> bool:
+        """Take authority, a ramp that starts no earlier than the current one, as the new end of the authority;
+        refused once a stop is adopted or the current authority's ramp has begun at now (the drive finishes it)."""
+        if self.command is not None:
+            return False
+        if self.ramp is not None and (now > self.ramp.start or authority.start < self.ramp.start):
+            return False
+        self.ramp = authority
+        return True
+
+    def began(self, now: float) -> bool:
+        """True when the clock's ramp (authority or stop) has begun at now."""
+        return self.ramp is not None and now > self.ramp.start
 
     def state(self, t: float) -> tuple[float, float, float]:
         """(tau, kappa, kappa_dot) at t."""
@@ -256,8 +272,7 @@ class StoppingClock:
         the next reference this driver computes (its previous one was on the current clock)."""
         if self.command is not None and command.ramp.standstill >= self.command.ramp.standstill - SAME_STANDSTILL:
             return False
-        own_ramp_started = self.ramp is not None and now > self.ramp.start
-        if now <= command.ramp.start and not own_ramp_started:
+        if now <= command.ramp.start and not self.began(now):
             self.ramp = command.ramp
         else:
             self.ramp = join_ramp(now, self.state(now), command.ramp)

@@ -11,6 +11,8 @@ import numpy as np
 import yaml
 from scipy.spatial.transform import Rotation
 
+from .movement_authority import AUTHORITY_MARGIN, shortest_lead
+
 AXIS_NAMES = ("x", "y", "z")
 AXIS_FIELDS = ("slider_mass", "stroke", "v_max", "a_max", "j_max", "f_max", "a_stop", "j_stop")
 
@@ -37,13 +39,17 @@ class AxisLimits:
 
 @dataclass(frozen=True)
 class Supervision:
-    """What makes the drivers stop the cell: following error beyond path_tolerance (m); a peer's heartbeat or the
-    force feed silent for heartbeat_timeout (s; also the simulated drives' communication watchdog); an axis force
-    departing from the planned one by internal_force_alarm (N)."""
+    """What makes the drivers stop the cell: following error beyond path_tolerance (m); a peer driver or its own
+    drive feed silent for heartbeat_timeout (s); an axis force departing from the planned one by
+    internal_force_alarm (N). authority_lead (s) is how far ahead of now each drive may execute its trajectory
+    before it must stand still (merging_core.movement_authority): a driver stalled for less than heartbeat_timeout
+    changes nothing in the motion, and heartbeat_timeout + AUTHORITY_MARGIN within the shortest lead leaves the peers
+    of a lost driver the time to stop on the same ramp as its drives."""
 
     path_tolerance: float = 2e-4
-    heartbeat_timeout: float = 0.05
+    heartbeat_timeout: float = 0.2
     internal_force_alarm: float = 1000.0
+    authority_lead: float = 0.35
 
 
 SUPERVISION_FIELDS = tuple(f.name for f in dataclasses.fields(Supervision))
@@ -255,6 +261,12 @@ def model_from_dict(data: dict) -> SystemModel:
     supervision = Supervision(
         **{name: _number(value, f"supervision.{name}", positive=True) for name, value in supervision_fields.items()}
     )
+    if supervision.heartbeat_timeout + AUTHORITY_MARGIN > shortest_lead(supervision.authority_lead) + 1e-9:
+        raise ConfigError(
+            f"supervision: heartbeat_timeout {supervision.heartbeat_timeout} s + {AUTHORITY_MARGIN} s exceeds the "
+            f"shortest authority lead {shortest_lead(supervision.authority_lead):.3f} s (authority_lead "
+            f"{supervision.authority_lead} s): the peers of a lost driver could not stop with its drives"
+        )
     return SystemModel(
         supervision=supervision,
         part_mass=mass,

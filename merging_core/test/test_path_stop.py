@@ -5,6 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from merging_core.joint_trajectory import AxisState, ReceivedTrajectory, accept_trajectory
+from merging_core.movement_authority import AUTHORITY_STEP_NS, authority_start_ns, shortest_lead
 from merging_core.path_stop import (
     DESIGN_MARGIN,
     JOIN_SCALES,
@@ -153,3 +154,32 @@ def test_stops_detected_within_one_grid_interval_begin_together(detection_ns, la
     )
     if ramp_start_ns(detection_ns + later) != start:
         assert ramp_start_ns(detection_ns + later) == start + STOP_GRID_NS
+
+
+def test_authority_extends_while_following_and_its_ramp_is_the_standstill_without_more():
+    """A clock under authority runs at rate 1 until the authority's ramp; extensions move it later until it has
+    begun; a stop replaces it, exactly when heard before either ramp begins."""
+    clock = StoppingClock()
+    first, later = StopRamp(10.0, 5.0, 100.0), StopRamp(10.05, 5.0, 100.0)
+    assert clock.extend(first, 9.7) and clock.state(9.99) == (9.99, 1.0, 0.0)
+    assert not clock.extend(StopRamp(9.95, 5.0, 100.0), 9.75)  # never earlier
+    assert clock.extend(later, 9.76) and clock.ramp is later
+    assert clock.stopped(later.end_time) and clock.state(later.end_time + 1.0)[0] == pytest.approx(later.standstill)
+    assert not clock.extend(StopRamp(10.1, 5.0, 100.0), 10.06)  # its ramp has begun: the drive finishes it
+    stop = StopRamp(9.9, 5.0, 100.0)
+    fresh = StoppingClock()
+    fresh.extend(first, 9.7)
+    assert fresh.adopt(StopCommand(stop, "a", "x"), 9.8) and fresh.ramp is stop
+    assert not fresh.extend(later, 9.81)  # a stop is never undone by authority
+    braking = StoppingClock()
+    braking.extend(first, 9.7)
+    assert braking.adopt(StopCommand(StopRamp(10.02, 5.0, 100.0), "a", "x"), 10.01)  # joins from its own ramp
+    assert braking.ramp.standstill == pytest.approx(StopRamp(10.02, 5.0, 100.0).standstill, abs=1e-9)
+    assert braking.state(10.01)[1] == pytest.approx(first.clock(10.01)[1], abs=1e-12)
+
+
+@given(st.integers(0, 10**12), st.floats(0.15, 2.0))
+def test_authority_ends_on_the_common_grid_within_its_lead(now_ns, lead):
+    start = authority_start_ns(now_ns, lead)
+    assert start % AUTHORITY_STEP_NS == 0
+    assert now_ns + shortest_lead(lead) * 1e9 - 1 < start <= now_ns + lead * 1e9 + 1

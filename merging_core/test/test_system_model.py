@@ -44,6 +44,10 @@ def test_default_scenario_numbers(model):
             "nominal_pose.quaternion: quaternion must be unit",
         ),
         (lambda d: d["axis_defaults"]["y"].__setitem__("v_max", float("nan")), "v_max: must be finite"),
+        (
+            lambda d: d.__setitem__("supervision", {"heartbeat_timeout": 0.3}),
+            "supervision: heartbeat_timeout 0.3 s + 0.1 s exceeds the shortest authority lead 0.300 s",
+        ),
     ],
 )
 def test_bad_files_are_rejected_naming_the_key(edit, key):

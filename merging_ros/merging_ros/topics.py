@@ -28,7 +28,12 @@ JOINT_TRAJECTORY_TOPIC = "joint_trajectory"  # trajectory_msgs/JointTrajectory, 
 JOINT_STATES_TOPIC = "joint_states"
 CONTROLLER_STATE_TOPIC = "controller_state"
 DRIVER_STATUS_TOPIC = "driver_status"
-BALL_JOINT_WRENCH_TOPIC = "ball_joint_wrench"
+# Between a driver and its positioner's drives (the simulated cell's, or a fieldbus bridge's): the trajectory the
+# driver accepted, its movement authority (merging_interfaces/DriveCommand, also the peers' heartbeat) and what
+# the drives report (merging_interfaces/JointTrajectoryControllerState: demand, actual, effort = axis force N)
+DRIVE_TRAJECTORY_TOPIC = "drive/trajectory"
+DRIVE_COMMAND_TOPIC = "drive/command"
+DRIVE_STATE_TOPIC = "drive/state"
 
 
 def positioner_topic(positioner: str, topic: str) -> str:
@@ -51,3 +56,4 @@ TRAJECTORY_QOS = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 TRAJECTORY_WATCH_QOS = TRAJECTORY_QOS
+DRIVE_TRAJECTORY_QOS = TRAJECTORY_QOS

@@ -6,10 +6,12 @@ from __future__ import annotations
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
 from merging_core.joint_trajectory import AxisState, JointTrajectory, ReceivedTrajectory, accept_trajectory
+from merging_core.movement_authority import AuthorityGrant
 from merging_core.path_stop import StopCommand, StopRamp
+from merging_interfaces.msg import DriveCommand
 from merging_interfaces.msg import PathStop as PathStopMsg
 
-from .conversions import seconds
+from .conversions import seconds, time_msg
 
 
 def accept_message(
@@ -36,3 +38,27 @@ def stop_command(msg: PathStopMsg, epoch_ns: int = 0) -> StopCommand:
     if msg.path_deceleration > 0.0:
         ramp = StopRamp(seconds(msg.header.stamp, epoch_ns), msg.path_deceleration, msg.path_jerk)
     return StopCommand(ramp, msg.origin, msg.reason)
+
+
+def drive_command(grant: AuthorityGrant, sequence: int, stamp_ns: int, epoch_ns: int = 0) -> DriveCommand:
+    """The DriveCommand of a grant (times in s after epoch_ns), sent at stamp_ns."""
+    msg = DriveCommand(
+        sequence=sequence,
+        trajectory_start=time_msg(round(grant.trajectory_start * 1e9) + epoch_ns),
+        ramp_start=time_msg(round(grant.ramp.start * 1e9) + epoch_ns),
+        path_deceleration=grant.ramp.deceleration,
+        path_jerk=grant.ramp.jerk,
+        stopping=grant.stopping,
+        origin=grant.origin,
+        reason=grant.reason,
+    )
+    msg.header.stamp = time_msg(stamp_ns)
+    return msg
+
+
+def authority_grant(msg: DriveCommand, epoch_ns: int = 0) -> AuthorityGrant | None:
+    """A heard DriveCommand, times in s after epoch_ns; None for a heartbeat that grants nothing (no trajectory)."""
+    if msg.path_deceleration <= 0.0:
+        return None
+    ramp = StopRamp(seconds(msg.ramp_start, epoch_ns), msg.path_deceleration, msg.path_jerk)
+    return AuthorityGrant(seconds(msg.trajectory_start, epoch_ns), ramp, msg.stopping, msg.origin, msg.reason)

@@ -20,7 +20,7 @@ from merging_core.dynamics import (
     part_wrench,
     structure_matrix,
 )
-from merging_core.kinematics import lever_arms
+from merging_core.kinematics import lever_arms, skew
 from merging_core.pose import Pose
 from merging_core.system_model import SystemModel
 
@@ -47,6 +47,24 @@ def static_preload(model: SystemModel, rotation: np.ndarray) -> np.ndarray:
     return min_norm_axis_forces(structure_matrix(model, rotation), wrench).reshape(4, 3)
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (3) of broadcastable arrays (numpy's cross costs ~10 us of axis handling per call,
+    and the part's step runs at 1 kHz)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def rotation_step(rotation_vector: np.ndarray) -> np.ndarray:
+    """(3, 3) the rotation by rotation_vector (rad), Rodrigues' formula: scipy's Rotation costs ~20 us per call,
+    at 1 kHz a tenth of the step."""
+    angle = float(np.linalg.norm(rotation_vector))
+    if angle == 0.0:
+        return np.eye(3)
+    unit = skew(rotation_vector / angle)
+    return np.eye(3) + np.sin(angle) * unit + (1.0 - np.cos(angle)) * (unit @ unit)
+
+
 MAX_STEP = 5e-3  # s, longest integration sub-step
 # rad of the stiffest mode per sub-step: semi-implicit Euler with the explicit damping term (damping ratio 0.7) is
 # stable below ~1
@@ -67,7 +85,7 @@ class CompliantPart:
     def ball_joints(self) -> tuple[np.ndarray, np.ndarray]:
         """(4, 3) world positions m and velocities m/s of the ball-joint centres on the part."""
         arms = lever_arms(self.model, self.state.rotation)[0]
-        return arms + self.state.position, self.state.velocity + np.cross(self.state.angular_velocity, arms)
+        return arms + self.state.position, self.state.velocity + cross(self.state.angular_velocity, arms)
 
     def forces(self, tips: np.ndarray, tip_velocities: np.ndarray, preload: np.ndarray) -> np.ndarray:
         """(4, 3) force on the part at each joint for tip positions m and velocities m/s (world) and the static
@@ -85,25 +103,27 @@ class CompliantPart:
             np.sqrt(np.linalg.eigvals(np.linalg.solve(mass, self.stiffness * structure @ structure.T)).real.max())
         )
 
-    def step(self, tips: np.ndarray, tip_velocities: np.ndarray, duration: float) -> None:
-        """Advance by duration s with the tips moving linearly at tip_velocities from tips, in sub-steps short
-        enough for the stiffest mode (STABLE_PHASE rad of it each)."""
-        steps = max(1, int(np.ceil(duration / self.max_step)))
-        h = duration / steps
+    def step(self, tips: np.ndarray, tip_velocities: np.ndarray, step: float) -> None:
+        """Advance by len(tips) sub-steps of step s (at most max_step), the tips at (n, 4, 3) m with velocities
+        (n, 4, 3) m/s during each. joint_forces becomes the mean force of the interval, so that the part's
+        momentum changes by exactly (mean force + m g) x duration (semi-implicit Euler)."""
         model, state = self.model, self.state
         preload = static_preload(model, state.rotation)  # the attitude changes by microradians within a step
-        for k in range(steps):
-            forces = self.forces(tips + tip_velocities * (k * h), tip_velocities, preload)
-            arms = lever_arms(model, state.rotation)[0]
+        total = np.zeros((4, 3))
+        stiffness, damping, mass = self.stiffness, self.damping, model.part_mass
+        for tip, tip_velocity in zip(tips, tip_velocities, strict=True):
+            arms = model.ball_joints @ state.rotation.T
+            joint_velocities = state.velocity + cross(state.angular_velocity, arms)
+            forces = preload + stiffness * (tip - arms - state.position) + damping * (tip_velocity - joint_velocities)
+            total += forces
             inertia = state.rotation @ model.part_inertia @ state.rotation.T
-            torque = np.cross(arms, forces).sum(axis=0) - np.cross(
-                state.angular_velocity, inertia @ state.angular_velocity
-            )
-            state.velocity = state.velocity + h * (model.gravity + forces.sum(axis=0) / model.part_mass)
-            state.angular_velocity = state.angular_velocity + h * np.linalg.solve(inertia, torque)
-            state.position = state.position + h * state.velocity
-            state.rotation = Rotation.from_rotvec(state.angular_velocity * h).as_matrix() @ state.rotation
-        self.joint_forces = forces
+            omega = state.angular_velocity
+            torque = cross(arms, forces).sum(axis=0) - cross(omega, inertia @ omega)
+            state.velocity = state.velocity + step * (model.gravity + forces.sum(axis=0) / mass)
+            state.angular_velocity = omega + step * np.linalg.solve(inertia, torque)
+            state.position = state.position + step * state.velocity
+            state.rotation = rotation_step(state.angular_velocity * step) @ state.rotation
+        self.joint_forces = total / len(tips)
 
     def internal_forces(self) -> tuple[np.ndarray, np.ndarray]:
         """(12,) axis-force view of the joint forces split into the part that moves the part (minimum-norm for the

@@ -17,7 +17,8 @@ def test_a_synchronous_cell_at_rest_holds_the_part_with_no_internal_force(data):
     pose = data.draw(poses_near(model))
     part = CompliantPart(model, pose)
     tips = ball_joint_positions(model, pose)
-    part.step(tips, np.zeros((4, 3)), 0.5)
+    steps = int(np.ceil(0.5 / part.max_step))
+    part.step(np.tile(tips, (steps, 1, 1)), np.zeros((steps, 4, 3)), 0.5 / steps)
     _moving, internal = part.internal_forces()
     assert np.abs(internal).max() < 1e-6
     np.testing.assert_allclose(part.state.position, pose.position, atol=1e-9)

@@ -1,0 +1,84 @@
+"""The simulated cell executing planned merges on random cells (unequal slider masses, asymmetric layouts, full
+inertia tensors, rotated nominal poses): Newton holds for the published forces, and synchronous drives move the
+part rigidly along the plan with next to no internal force."""
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+
+from merging_core.dynamics import axis_forces
+from merging_core.joint_trajectory import AxisState, ReceivedTrajectory, accept_trajectory
+from merging_core.movement_authority import AuthorityGrant
+from merging_core.path_stop import StopRamp
+from merging_core.planner import MergeSpec, plan_merge
+from merging_core.pose import Pose
+from merging_core.system_model import default_model_path, load_model
+from merging_sim.simulated_cell import SimulatedCell
+from tests.cells import merges
+
+START = 1.0  # s
+PERIOD = 0.01  # s, the node's publishing interval
+
+
+def execute(model, initial, target, tail: float = 0.5):
+    """Plan, load the four trajectories into the cell's drives with authority beyond their end, and run it in
+    PERIOD intervals; per interval: its end s, mean ball-joint forces (4, 3) N, the part's CoM velocity m/s at
+    the end, the internal forces (12,) N, the axis forces (4, 3) N, the pose; and the plan."""
+    verified = plan_merge(model, MergeSpec(initial, target))
+    points = verified.report.points
+    cell = SimulatedCell(model, initial, stiffness=1e7, damping_ratio=0.7, bandwidth=100.0)
+    for index, (drive, positioner) in enumerate(zip(cell.drives, model.positioners, strict=True)):
+        columns = slice(3 * index, 3 * index + 3)
+        received = ReceivedTrajectory(
+            positioner.joint_names,
+            START,
+            list(points.time),
+            points.axis_position[:, columns].tolist(),
+            points.axis_velocity[:, columns].tolist(),
+            points.axis_acceleration[:, columns].tolist(),
+        )
+        rest = AxisState(points.axis_position[0, columns], np.zeros(3), np.zeros(3))
+        drive.load(accept_trajectory(received, positioner.joint_names, positioner.stroke, 0.0, rest))
+        drive.grant(AuthorityGrant(START, StopRamp(START + verified.plan.duration + 10.0, 5.0, 100.0), False), 0.0)
+    rows = []
+    t = START - 0.1
+    while t < START + verified.plan.duration + tail:
+        sample = cell.advance(t, t + PERIOD)
+        t += PERIOD
+        rows.append((t, sample.joint_forces, cell.part.state.velocity.copy(), sample.internal_force, sample.axis_force))
+    return verified, rows, cell
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(merges())
+def test_published_forces_obey_newton_and_the_part_follows_the_plan_rigidly(merge):
+    model, initial, target = merge
+    _, rows, cell = execute(model, initial, target)
+    forces = np.array([row[1].sum(axis=0) for row in rows])
+    velocity = np.array([row[2] for row in rows])
+    # over every interval the mean force changes the momentum exactly: m dv = (sum f + m g) dt
+    impulse = (forces + model.part_mass * model.gravity)[1:] * PERIOD
+    np.testing.assert_allclose(model.part_mass * np.diff(velocity, axis=0), impulse, rtol=0, atol=1e-6)
+    internal = np.abs(np.array([row[3] for row in rows])).max()
+    assert internal < 20.0, internal  # synchronous drives; a lag of 1 um between two axes would show 10 N
+    error_position, error_angle = cell.part.state.pose.distance_to(target)
+    assert error_position < 2e-6 and error_angle < 1e-6
+
+
+def test_the_dynamic_axis_forces_follow_the_plan_within_a_tenth_of_their_peak():
+    """Default cell: the dynamic part of every axis force (less the static load at the plan's attitude) follows
+    the plan's within 10 % of its peak while the part accelerates (measured 7.5 %). What remains is physics: each
+    jerk switch rings the part on its compliant joints (14 Hz, damping 0.7) with about m dj / w; a light part with
+    a fast jerk can exceed 10 % (a 2000 kg part on a random cell: 10.6 %). The forces are interval means, compared
+    with the plan at the interval's middle."""
+    model = load_model(default_model_path())
+    initial = Pose.from_xyz_angles(np.array([20.0, -15.0, 10.0]) * 1e-3, np.radians([0.3, -0.2, 0.25]))
+    verified, rows, _ = execute(model, initial, Pose.identity())
+    times = np.array([row[0] for row in rows])
+    plan = verified.plan.sample(np.clip(times - PERIOD / 2 - START, 0.0, verified.plan.duration))
+    zero = np.zeros((len(times), 3))
+    static = axis_forces(model, plan.rotation_matrix, zero, zero, zero, np.zeros((len(times), 12)))
+    planned_dynamic = plan.axis_force - static
+    simulated_dynamic = np.array([row[4].reshape(12) for row in rows]) - static
+    accelerating = np.abs(plan.axis_acceleration).max(axis=1) > 1e-6
+    deviation = np.abs(simulated_dynamic - planned_dynamic)[accelerating].max()
+    assert deviation < 0.1 * np.abs(planned_dynamic).max(), (deviation, np.abs(planned_dynamic).max())
