@@ -22,9 +22,10 @@ STOPS = {
     # the lagging axis' following error, or the internal-force alarm on whichever axis sees the mismatch first
     "lag:positioner_3_x@2s": ("positioner_3_x: following error", "departs from the planned"),
     "kill:driver_positioner_2@3s": "heartbeat of positioner_2 missing",
-    "silence:part_sim@3s": "ball-joint force feed missing",
+    "silence:part_sim@3s": "drive feed missing",
 }
-COMPLETES = ["kill:planner@3s", "kill:recorder@3s"]
+# a driver paused for less than the heartbeat timeout changes nothing: its drives execute their authority meanwhile
+COMPLETES = ["kill:planner@3s", "kill:recorder@3s", "pause:driver_positioner_2@3s:0.1s", "pause:part_sim@3s:0.1s"]
 
 
 def run_demo(tmp_path, fault):
@@ -62,11 +63,12 @@ def test_fault_ends_in_a_coordinated_stop_within_limits(tmp_path, fault):
 
 
 @pytest.mark.parametrize("fault", COMPLETES)
-def test_planner_or_recorder_loss_does_not_stop_the_merge(tmp_path, fault):
+def test_planner_or_recorder_loss_or_a_short_pause_does_not_stop_the_merge(tmp_path, fault):
     result, bag, recording = run_demo(tmp_path, fault)
     assert "within 0.1 mm / 0.001 deg" in result.stdout
     model = load_model(default_model_path())
     assert stop_metrics(recording, model) is None
+    assert np.abs(np.array(recording.internal_force)).max() <= 100.0
     assert_reference_within_limits(recording, model)
     if "recorder" in fault:
         assert (bag / f"{bag.name}_0.mcap.truncated").exists()

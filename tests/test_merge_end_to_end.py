@@ -25,7 +25,14 @@ pytestmark = pytest.mark.system
 EXPECTED_TOPICS = {"/part/pose", "/part/ball_joint_forces", "/plan_merge/events"} | {
     f"/positioner_{i}/{topic}"
     for i in range(1, 5)
-    for topic in ("joint_states", "joint_trajectory", "ball_joint_wrench", "controller_state", "driver_status")
+    for topic in (
+        "joint_states",
+        "joint_trajectory",
+        "drive/command",
+        "drive/state",
+        "controller_state",
+        "driver_status",
+    )
 }
 
 

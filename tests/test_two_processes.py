@@ -1,15 +1,16 @@
-"""Two real node processes over DDS: /plan_merge calls (refusals included), a trajectory topic to the driver,\njoint_states back; SIGINT, exit 0 for both."""
+"""Two real node processes over DDS: /plan_merge calls (refusals included), a trajectory topic to the driver,
+which forwards it to its drives and grants them movement authority ahead of now; SIGINT, exit 0 for both."""
 
 import math
 import time
 
-import numpy as np
 import pytest
-from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from merging_bringup.processes import NodeProcess
-from merging_interfaces.msg import MergePlan, MergeRequest
+from merging_core.movement_authority import shortest_lead
+from merging_core.system_model import default_model_path, load_model
+from merging_interfaces.msg import DriveCommand, DriverStatus, MergePlan, MergeRequest
 from merging_interfaces.srv import PlanMerge
 from merging_ros.conversions import seconds
 
@@ -29,13 +30,15 @@ def test_planner_and_driver_talk_over_dds_and_stop_cleanly(log_dir):
     driver.start()
     graph = GraphClient()
     try:
-        states = []
-        graph.node.create_subscription(JointState, "/positioner_1/joint_states", states.append, 10)
+        statuses, commands, forwarded = [], [], []
+        graph.node.create_subscription(DriverStatus, "/positioner_1/driver_status", statuses.append, 10)
+        graph.node.create_subscription(DriveCommand, "/positioner_1/drive/command", commands.append, 100)
+        graph.node.create_subscription(JointTrajectory, "/positioner_1/drive/trajectory", forwarded.append, 10)
         client = graph.node.create_client(PlanMerge, "/plan_merge")
         publisher = graph.node.create_publisher(JointTrajectory, "/positioner_1/joint_trajectory", 10)
         graph.start()
         graph.wait_for(lambda: client.wait_for_service(timeout_sec=0.1), 30.0, "/plan_merge")
-        graph.wait_for(lambda: states, 30.0, "/positioner_1/joint_states")
+        graph.wait_for(lambda: statuses, 30.0, "/positioner_1/driver_status")
 
         bad = PlanMerge.Request()
         bad.request.target_pose.position.x = math.nan
@@ -57,14 +60,21 @@ def test_planner_and_driver_talk_over_dds_and_stop_cleanly(log_dir):
         trajectory = plan.trajectories[0]
         assert trajectory.joint_names == ["positioner_1_x", "positioner_1_y", "positioner_1_z"]
         graph.wait_for(lambda: publisher.get_subscription_count() > 0, 30.0, "the driver's trajectory subscription")
-        publisher.publish(trajectory)  # stamp 0: start now
-        duration = seconds(plan.duration)
-        end = time.time() + duration
-        graph.wait_for(lambda: time.time() > end + 1.0, duration + 10.0, "the end of the motion")
-        final = np.array(states[-1].position)
-        np.testing.assert_allclose(final, [0.002, 0.0, 0.0], atol=1e-6)
-        moving = [s for s in states if abs(s.velocity[0]) > 1e-4]
-        assert moving, "the driver never moved"
+        published = time.time()
+        publisher.publish(trajectory)  # stamp 0: start now (AUTHORITY_MARGIN after receipt)
+        graph.wait_for(lambda: forwarded and len(commands) > 20 and commands[-1].path_deceleration > 0, 10.0, "grants")
+        start = seconds(forwarded[0].header.stamp)
+        assert published < start < time.time() + 1.0  # stamped with the start the driver gave it
+        assert [list(p.positions) for p in forwarded[0].points] == [list(p.positions) for p in trajectory.points]
+        grants = [c for c in commands if c.path_deceleration > 0]
+        lead = load_model(default_model_path()).supervision.authority_lead
+        shortest = shortest_lead(lead)
+        for command in grants:
+            assert seconds(command.trajectory_start) == start and not command.stopping
+            ahead = seconds(command.ramp_start) - seconds(command.header.stamp)
+            assert shortest - 1e-6 <= ahead <= lead + 1e-6, ahead
+        sequences = [c.sequence for c in commands]
+        assert sequences == list(range(sequences[0], sequences[0] + len(sequences)))
     finally:
         graph.close()
         codes = {p.name: p.stop() for p in (planner, driver)}

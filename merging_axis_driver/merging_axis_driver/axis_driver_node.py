@@ -78,7 +78,8 @@ class AxisDriverNode(Node):
         self.authority = None  # (ramp start ns, StopRamp): the newest authority designed
         self.heard_stops = collections.deque()  # StopCommands heard, not yet adopted (executor thread appends)
         self.drive_state = None  # the drives' newest report (JointTrajectoryControllerState), replaced whole
-        self.peer_commands = {}  # positioner -> (stamp s, AuthorityGrant | None) of its newest DriveCommand
+        self.peer_commands = {}  # positioner -> (stamp s, its newest DriveCommand)
+        self.speed_scaling = 1.0  # the trajectory clock's rate at the last control step
         self.watchdog_clock = WatchdogClock(self.period)
         self.longest_silence = 0.0
         self.sequence = 0
@@ -130,30 +131,16 @@ class AxisDriverNode(Node):
         """Bridge the drives' report to the public topics, stamped when the drives sampled it."""
         self.drive_state = msg
         feedback = msg.feedback
-        state = JointState(
-            name=self.joint_names,
-            position=list(feedback.positions),
-            velocity=list(feedback.velocities),
-            effort=list(feedback.effort),
-        )
+        state = JointState(name=self.joint_names, position=feedback.positions, velocity=feedback.velocities)
+        state.effort = feedback.effort
         state.header.stamp = msg.header.stamp
         self.joint_state_publisher.publish(state)
-        trajectory = self.trajectory
-        rate = 1.0 if trajectory is None else self.clock.state(seconds(msg.header.stamp, self.epoch_ns))[1]
-        controller = JointTrajectoryControllerState(
-            joint_names=self.joint_names,
-            speed_scaling_factor=rate,
-            reference=msg.reference,
-            feedback=msg.feedback,
-            output=msg.output,
-            error=msg.error,
-        )
-        controller.header.stamp = msg.header.stamp
-        self.controller_state_publisher.publish(controller)
+        msg.speed_scaling_factor = self.speed_scaling
+        self.controller_state_publisher.publish(msg)
 
     def _peer_command_callback(self, peer: str):
         def on_peer_command(msg: DriveCommand) -> None:
-            self.peer_commands[peer] = (seconds(msg.header.stamp, self.epoch_ns), authority_grant(msg, self.epoch_ns))
+            self.peer_commands[peer] = (seconds(msg.header.stamp, self.epoch_ns), msg)  # read only when it falls silent
 
         return on_peer_command
 
@@ -272,6 +259,7 @@ class AxisDriverNode(Node):
         self.command_sequence += 1
         self._supervise(now, clock_now)
         if self.trajectory is not None:
+            self.speed_scaling = self.clock.state(now)[1]
             self._advance_state(now)
         self._publish_status(clock_now.to_msg(), now)
 
@@ -310,7 +298,7 @@ class AxisDriverNode(Node):
         """The ramp a silent peer's drives follow (its last authority or stop for this trajectory), if any."""
         ramps = []
         for peer, silence in peer_silence.items():
-            _, grant = self.peer_commands[peer]
+            grant = authority_grant(self.peer_commands[peer][1], self.epoch_ns)
             same_trajectory = grant is not None and abs(grant.trajectory_start - trajectory.start_time) < 1e-6
             if silence > self.limits.heartbeat_timeout and same_trajectory:
                 ramps.append(grant.ramp)
