@@ -1,6 +1,10 @@
 """Assertions on recorded bags shared by the system tests."""
 
-from merging_bringup.report import reference_peaks
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from merging_bringup.report import executed_plan, planned_axis_values, reference_peaks
+from merging_core.dynamics import axis_forces
 
 
 def assert_reference_within_limits(recording, model):
@@ -9,3 +13,50 @@ def assert_reference_within_limits(recording, model):
     peaks = reference_peaks(recording, model)
     for name in ("velocity", "acceleration", "jerk", "stop_acceleration", "stop_jerk"):
         assert getattr(peaks, name) <= 1.0 + 1e-6, peaks
+
+
+def newton_residual(recording, model, window: float = 0.1) -> float:
+    """N: the largest difference, over windows of about `window` s, between the mean of the recorded sum of the
+    ball-joint forces and m (a - g) of the recorded part motion. Each force message is the mean over the interval
+    that ends at its stamp (the pose's stamp): position differences give the mean velocity of each interval, their
+    change between intervals a and b the mean acceleration between the intervals' middles, against the force
+    weighted over the same span."""
+    forces = dict(zip(recording.force_time, np.array(recording.joint_force_sum), strict=True))
+    both = [k for k, t in enumerate(recording.part_time) if t in forces]  # the recorder subscribed in turn
+    times = np.array(recording.part_time)[both[0] : both[-1] + 1]
+    positions = np.array(recording.part_position)[both[0] : both[-1] + 1]
+    force = np.array([forces[t] for t in times[1:]])  # per interval (times[k], times[k+1]]
+    durations = np.diff(times)
+    velocity = np.diff(positions, axis=0) / durations[:, None]
+    middle = times[:-1] + durations / 2
+    steps = max(1, round(window / np.median(durations)))
+    worst = 0.0
+    for a in range(0, len(durations) - steps, steps):
+        b = a + steps
+        weights = durations[a : b + 1].copy()
+        weights[0] /= 2
+        weights[-1] /= 2
+        mean_force = (force[a : b + 1] * weights[:, None]).sum(axis=0) / weights.sum()
+        acceleration = (velocity[b] - velocity[a]) / (middle[b] - middle[a])
+        worst = max(worst, float(np.abs(mean_force - model.part_mass * (acceleration - model.gravity)).max()))
+    return worst
+
+
+def dynamic_force_deviation(recording, model) -> tuple[float, float]:
+    """(largest deviation N, dynamic peak N) of the recorded axis forces' dynamic part from the planned one, while
+    the plan accelerates: both less the static load at the recorded attitude (dynamics.axis_forces at rest); the
+    plan's axis forces are the executed plan's efforts (report.planned_axis_values) at the middle of each recorded
+    force interval."""
+    forces = dict(zip(recording.force_time, np.array(recording.axis_force), strict=True))
+    both = [k for k, t in enumerate(recording.part_time) if t in forces]
+    times = np.array(recording.part_time)[both]
+    rotations = Rotation.from_quat(np.array(recording.part_quaternion)[both]).as_matrix()
+    zero = np.zeros((len(times), 3))
+    static = axis_forces(model, rotations, zero, zero, zero, np.zeros((len(times), 12)))
+    recorded = np.array([forces[t] for t in times])
+    middle = np.concatenate([[times[0]], (times[1:] + times[:-1]) / 2])
+    event = executed_plan(recording)
+    planned, accelerations = planned_axis_values(event, middle), planned_axis_values(event, middle, "accelerations")
+    accelerating = np.abs(accelerations).max(axis=1) > 1e-6
+    planned_dynamic, recorded_dynamic = planned - static, recorded - static
+    return float(np.abs(recorded_dynamic - planned_dynamic)[accelerating].max()), float(np.abs(planned_dynamic).max())

@@ -33,6 +33,7 @@ class MergeRecording:
     part_quaternion: list = field(default_factory=list)
     force_time: list = field(default_factory=list)
     axis_force: list = field(default_factory=list)
+    joint_force_sum: list = field(default_factory=list)  # (3,) N per message: the sum of the four ball-joint forces
     internal_force: list = field(default_factory=list)
     joint_time: dict[str, list] = field(default_factory=dict)
     joint_position: dict[str, list] = field(default_factory=dict)
@@ -73,6 +74,7 @@ def read_recording(bag: Path, namespace: str = "/") -> MergeRecording:
             elif relative == BALL_JOINT_FORCES_TOPIC:
                 recording.force_time.append(seconds(msg.header.stamp))
                 recording.axis_force.append(list(msg.axis_force))
+                recording.joint_force_sum.append([sum(getattr(f, c) for f in msg.force) for c in "xyz"])
                 recording.internal_force.append(list(msg.internal_force))
             elif leaf == JOINT_STATES_TOPIC:
                 recording.joint_time.setdefault(name, []).append(seconds(msg.header.stamp))

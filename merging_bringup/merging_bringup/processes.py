@@ -14,9 +14,10 @@ from merging_ros.process_signals import prepare_node_process
 
 
 def cpu_partition() -> tuple[set[int], set[int]]:
-    """(control CPUs, other CPUs): the simulated cell, which executes the motion, gets the last CPU this process may
-    use, the planner, recorder and clients the rest (all CPUs on a single-CPU machine), so that nothing they do
-    can delay a drive's step; the drivers, at real-time priority below the cell's, may run on any."""
+    """(control CPUs, other CPUs): the simulated cell, which executes the motion, and the drivers, at real-time
+    priorities below it, share the last CPU this process may use; the planner, recorder and clients get the rest
+    (all CPUs on a single-CPU machine), so that the control nodes cannot starve the recorder (measured: with the
+    drivers free to use every CPU it fell 4 s behind) and the planner's bursts cannot delay a drive's step."""
     cpus = sorted(os.sched_getaffinity(0))
     control = {cpus[-1]}
     return control, set(cpus[:-1]) or control
@@ -123,7 +124,7 @@ class System:
                     f"driver_{positioner.name}",
                     ["axis_driver_node", "--ros-args", *system_file, *arguments],
                     self.log_dir,
-                    None,
+                    control_cpus,
                     "merging_axis_driver",
                 )
             )

@@ -34,14 +34,15 @@ def executed_plan(recording: MergeRecording):
     return executed[-1] if executed else None
 
 
-def planned_axis_forces(event, times: np.ndarray) -> np.ndarray:
-    """(n, 12) planned axis forces (trajectory effort, N) interpolated at absolute times (s)."""
+def planned_axis_values(event, times: np.ndarray, field: str = "effort") -> np.ndarray:
+    """(n, 12) a field of the planned trajectory points (effort: the axis forces N; accelerations m/s^2),
+    interpolated linearly at absolute times (s), as joint_trajectory_controller does for efforts."""
     start = seconds(event.plan.start_time)
     columns = []
     for trajectory in event.plan.trajectories:
         point_times = np.array([seconds(p.time_from_start) for p in trajectory.points]) + start
-        efforts = np.array([list(p.effort) for p in trajectory.points])
-        columns += [np.interp(times, point_times, efforts[:, k]) for k in range(3)]
+        values = np.array([list(getattr(p, field)) for p in trajectory.points])
+        columns += [np.interp(times, point_times, values[:, k]) for k in range(3)]
     return np.column_stack(columns)
 
 
@@ -340,7 +341,7 @@ def _forces_section(c: ReportContext) -> tuple[list[str], list]:
     if c.recording.force_time and c.event:
         times = np.array(c.recording.force_time)
         simulated = np.array(c.recording.axis_force)
-        planned = planned_axis_forces(c.event, times)
+        planned = planned_axis_values(c.event, times)
         internal = np.abs(np.array(c.recording.internal_force)).max(axis=1)
         t = times - c.t0
         figure, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 9))

@@ -79,7 +79,7 @@ class PartSimNode(Node):
         self.names = [p.name for p in self.model.positioners]
         self.period = 1.0 / float(parameters.rate)
         self.events = collections.deque()  # (positioner index, what was heard): the executor appends, the loop takes
-        self.last_step = None
+        self.started = False
         self.sequence = 0
         self.state_publishers = []
         for index, (name, positioner) in enumerate(zip(self.names, self.model.positioners, strict=True)):
@@ -153,18 +153,19 @@ class PartSimNode(Node):
 
     def _step(self) -> None:
         now = self._now()
-        start = now - self.period if self.last_step is None else max(self.last_step, now - MAX_STEP_GAP)
-        self.last_step = now
-        if now <= start:
-            return
-        self._take_events(start)
-        self._inject_faults(start)
-        # A pause of this process is caught up through the gap in intervals of at most one period (the drives keep
-        # executing their authority meanwhile, as real drives would); the end of it is published.
-        pieces = max(1, int(np.ceil((now - start) / self.period - 1e-6)))
-        for k in range(pieces):
-            sample = self.cell.advance(start + (now - start) * k / pieces, start + (now - start) * (k + 1) / pieces)
-        self._publish(sample)
+        if not self.started:
+            self.cell.start(now)
+            self.started = True
+        start = max(self.cell.time, now - MAX_STEP_GAP)
+        if start > self.cell.time:
+            self.cell.start(start)  # a stall this long is not caught up
+        self._take_events(self.cell.time)
+        self._inject_faults(self.cell.time)
+        # A pause of this process is caught up through the gap at once (the drives keep executing their authority
+        # meanwhile, as real drives would); its end is published, with the mean ball-joint forces over the gap.
+        sample = self.cell.advance(now)
+        if sample is not None:
+            self._publish(sample)
 
     def _publish(self, sample: CellSample) -> None:
         stamp = time_msg(round(sample.time * 1e9) + self.epoch_ns)
@@ -181,9 +182,8 @@ class PartSimNode(Node):
         self.sequence += 1
         msg.header.stamp, msg.header.frame_id = stamp, "world"
         msg.force = [Vector3(x=float(f[0]), y=float(f[1]), z=float(f[2])) for f in sample.joint_forces]
-        ram_weight = sample.axis_force - sample.joint_forces  # the sliders' own load
         msg.axis_force = sample.axis_force.reshape(12).tolist()
-        msg.min_norm_axis_force = (sample.moving_force + ram_weight.reshape(12)).tolist()
+        msg.min_norm_axis_force = (sample.moving_force + sample.slider_force.reshape(12)).tolist()
         msg.internal_force = sample.internal_force.tolist()
         self.forces_publisher.publish(msg)
 

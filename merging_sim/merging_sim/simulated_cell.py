@@ -1,10 +1,12 @@
 """The simulated cell, ROS-free: the 12 drives and the compliant part integrated together in one loop (SI units,
 world frame, times in s of the common clock).
 
-Every sub-step (at most SUB_STEP, and short enough for the stiffest mode of the part on its joints) first advances
-the drives, which execute their trajectories under authority, then the part under the tips they reach. Tips and
-part therefore never disagree because of process scheduling: a pause of the simulating process is caught up by
-stepping the whole cell through the gap.
+Sub-steps of one fixed length (SUB_STEP, or shorter for the stiffest mode of the part on its joints) on a grid of
+the common clock: each first advances the drives, which execute their trajectories under authority, then the part
+under the tips they reach. Tips and part therefore never disagree because of process scheduling, and the
+discretisation is the same whenever the process runs (a step that varied with the loop's jitter would make the
+servo's discrete following error, and so its acceleration, jump: ~0.02 m/s^2 at 10 mm/s). A pause of the
+simulating process is caught up by stepping the whole cell through the gap.
 """
 
 from __future__ import annotations
@@ -27,8 +29,8 @@ SUB_STEP = 1e-3  # s, the longest integration step (bandwidth 100 rad/s x 1 ms =
 @dataclass(frozen=True)
 class CellSample:
     """The cell at the end of an interval (time s): per positioner (4, 3) the drives' demand and actual position
-    m, velocity m/s, acceleration m/s^2 and the axis forces N (slider loads plus the ball-joint force); the
-    ball-joint forces on the part (4, 3) N averaged over the interval, and their internal-force split (12,) N."""
+    m, velocity m/s, acceleration m/s^2 and the sliders' own load N; the ball-joint forces on the part (4, 3) N
+    averaged over the interval, and their internal-force split (12,) N."""
 
     time: float
     demand_position: np.ndarray
@@ -37,11 +39,16 @@ class CellSample:
     position: np.ndarray
     velocity: np.ndarray
     acceleration: np.ndarray
-    axis_force: np.ndarray
+    slider_force: np.ndarray
     joint_forces: np.ndarray
     moving_force: np.ndarray
     internal_force: np.ndarray
     pose: Pose
+
+    @property
+    def axis_force(self) -> np.ndarray:
+        """(4, 3) N, what each axis drive exerts: its sliders' load plus the ball-joint force (eq. 8)."""
+        return self.slider_force + self.joint_forces
 
 
 class SimulatedCell:
@@ -58,13 +65,27 @@ class SimulatedCell:
         axes = inverse_kinematics(model, initial)
         self.drives = [SimulatedDrive(position) for position in axes.reshape(4, 3)]
         self.servos = ServoLoops(axes, bandwidth)
-        self.step = min(SUB_STEP, self.part.max_step)
+        self.step = SUB_STEP / int(np.ceil(SUB_STEP / self.part.max_step))
+        self.steps = 0  # sub-steps taken since the grid's origin
+        self.origin = 0.0  # s, the grid's origin
 
-    def advance(self, start: float, end: float) -> CellSample:
-        """Integrate from start to end (s) in equal sub-steps of at most self.step."""
-        count = max(1, int(np.ceil((end - start) / self.step - 1e-9)))
-        step = (end - start) / count
-        times = start + step * np.arange(count + 1)  # the sub-steps' starts, and the end
+    @property
+    def time(self) -> float:
+        """s: the instant the cell has been integrated to, on the grid."""
+        return self.origin + self.steps * self.step
+
+    def start(self, now: float) -> None:
+        """Put the grid's origin at now (s), before the first advance."""
+        self.origin, self.steps = now, 0
+
+    def advance(self, end: float) -> CellSample | None:
+        """Integrate to the last grid instant at or before end (s); None if that is where the cell already is."""
+        count = int(np.floor((end - self.time) / self.step + 1e-9))
+        if count < 1:
+            return None
+        step = self.step
+        times = self.origin + step * (self.steps + np.arange(count + 1))  # the sub-steps' starts, and the end
+        self.steps += count
         demands = [drive.demand(times) for drive in self.drives]
         demand_position, demand_velocity, demand_acceleration = (
             np.concatenate([demand[k] for demand in demands], axis=1) for k in range(3)
@@ -72,13 +93,13 @@ class SimulatedCell:
         servo = self.servos.advance(demand_position[:-1], demand_velocity[:-1], step)
         tips = servo.position.reshape(count, 4, 3) + self.model.axis_bases
         self.part.step(tips, servo.velocity.reshape(count, 4, 3), step)
-        axis_force = slider_loads(self.model, servo.acceleration[-1])[0] + self.part.joint_forces
+        slider_force = slider_loads(self.model, servo.acceleration[-1])[0]
         moving, internal = self.part.internal_forces()
         return CellSample(
-            end,
+            self.time,
             *(x[-1].reshape(4, 3) for x in (demand_position, demand_velocity, demand_acceleration)),
             *(x[-1].reshape(4, 3) for x in (servo.position, servo.velocity, servo.acceleration)),
-            axis_force,
+            slider_force,
             self.part.joint_forces.copy(),
             moving,
             internal,

@@ -40,10 +40,10 @@ def execute(model, initial, target, tail: float = 0.5):
         drive.load(accept_trajectory(received, positioner.joint_names, positioner.stroke, 0.0, rest))
         drive.grant(AuthorityGrant(START, StopRamp(START + verified.plan.duration + 10.0, 5.0, 100.0), False), 0.0)
     rows = []
-    t = START - 0.1
-    while t < START + verified.plan.duration + tail:
-        sample = cell.advance(t, t + PERIOD)
-        t += PERIOD
+    cell.start(START - 0.1)
+    for k in range(1, int((verified.plan.duration + tail + 0.1) / PERIOD)):
+        sample = cell.advance(START - 0.1 + k * PERIOD)
+        t = sample.time
         rows.append((t, sample.joint_forces, cell.part.state.velocity.copy(), sample.internal_force, sample.axis_force))
     return verified, rows, cell
 
