@@ -17,7 +17,7 @@ setup(
     zip_safe=True,
     maintainer="merging team",
     maintainer_email="merging@example.com",
-    description="Axis driver for one 3-axis positioner: joint_trajectory_controller semantics over a backend (simulation now, fieldbus later).",
+    description="Axis driver for one 3-axis positioner: accepts trajectories with joint_trajectory_controller semantics, forwards them to its drives with movement authority, supervises.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -2,6 +2,8 @@
 the cell lives under /cell_a, a merge executes there, and the recorder records it.
 A machine that stalls a control loop can stop a merge: the measured rate is in tests/conftest.py."""
 
+import os
+
 import numpy as np
 import pytest
 from action_msgs.msg import GoalStatus
@@ -25,6 +27,7 @@ def test_a_cell_in_a_namespace_merges_and_records_there(tmp_path):
     model = load_model(default_model_path())
     initial = Pose.from_xyz_angles(np.array([3.0, -2.0, 1.0]) * 1e-3, np.radians([0.05, -0.04, 0.03]))
     system = System(model, str(default_model_path()), initial, tmp_path, "namespaced", tmp_path, namespace=CELL)
+    cpus = os.sched_getaffinity(0)
     system.start()
     client = MergeClient("namespace_test", namespace=CELL)
     try:
@@ -42,6 +45,7 @@ def test_a_cell_in_a_namespace_merges_and_records_there(tmp_path):
         client.close()
         codes = system.stop()
     assert all(code == 0 for code in codes.values()), codes
+    assert os.sched_getaffinity(0) == cpus  # the test process gets its CPUs back for the cells after this one
     assert result.status == GoalStatus.STATUS_SUCCEEDED, result.result.error_string
     assert result.result.position_error < 1e-4
     assert f"{CELL}/plan_merge" in services and "/plan_merge" not in services

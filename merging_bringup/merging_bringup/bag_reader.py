@@ -12,6 +12,7 @@ from merging_ros.conversions import seconds
 from merging_ros.topics import (
     BALL_JOINT_FORCES_TOPIC,
     CONTROLLER_STATE_TOPIC,
+    DRIVE_COMMAND_TOPIC,
     DRIVER_STATUS_TOPIC,
     JOINT_STATES_TOPIC,
     PART_POSE_TOPIC,
@@ -42,6 +43,7 @@ class MergeRecording:
     path_stops: list = field(default_factory=list)  # (ramp start s, origin, reason) of stops with a ramp
     sequences: dict[str, list] = field(default_factory=dict)
     following_silence: dict[str, list] = field(default_factory=dict)  # positioner -> longest silences s, following
+    authority_lead: dict[str, list] = field(default_factory=dict)  # positioner -> s from each grant to its ramp
     # positioner -> controller_state references: stamps in integer ns (exact differences), velocities, accelerations
     reference_time_ns: dict[str, list] = field(default_factory=dict)
     reference_velocity: dict[str, list] = field(default_factory=dict)
@@ -89,8 +91,11 @@ def read_recording(bag: Path, namespace: str = "/") -> MergeRecording:
                 recording.plan_events.append(msg)
             elif relative == PATH_STOP_TOPIC and msg.path_deceleration > 0.0:  # requests are not stops
                 recording.path_stops.append((seconds(msg.header.stamp), msg.origin, msg.reason))
+            elif leaf == DRIVE_COMMAND_TOPIC and msg.path_deceleration > 0.0 and not msg.stopping:
+                lead = seconds(msg.ramp_start) - seconds(msg.header.stamp)
+                recording.authority_lead.setdefault(name, []).append(lead)
             elif leaf == DRIVER_STATUS_TOPIC and msg.state == FOLLOWING:
                 recording.following_silence.setdefault(msg.positioner, []).append(msg.longest_silence)
-            if relative == BALL_JOINT_FORCES_TOPIC or leaf == DRIVER_STATUS_TOPIC:
+            if relative == BALL_JOINT_FORCES_TOPIC or leaf in (DRIVER_STATUS_TOPIC, DRIVE_COMMAND_TOPIC):
                 recording.sequences.setdefault(topic, []).append(msg.sequence)
     return recording

@@ -80,6 +80,7 @@ class System:
     drive_faults: list[str] = field(default_factory=list)  # simulated drive faults (see injection.drive_faults)
     namespace: str = "/"  # the cell's namespace: every node and topic under it, by remapping alone
     nodes: list[NodeProcess] = field(default_factory=list)
+    caller_cpus: set[int] = field(default_factory=set)  # the calling process's CPUs before start()
 
     def __post_init__(self):
         control_cpus, self.other_cpus = cpu_partition()
@@ -143,13 +144,18 @@ class System:
         return self.bag_root / self.run_name
 
     def start(self) -> None:
-        """Start every node; the calling process (a client) then leaves the control CPU as well."""
+        """Start every node; the calling process (a client) then leaves the control CPU as well, until stop()."""
         for node in self.nodes:
             node.start()
+        self.caller_cpus = os.sched_getaffinity(0)
         os.sched_setaffinity(0, self.other_cpus)
 
     def stop(self) -> dict[str, int]:
-        return {node.name: node.stop() for node in reversed(self.nodes)}
+        """Stop every node (exit codes by name) and give the calling process its CPUs back (a test process that
+        starts cells one after the other would otherwise start every later one on a single CPU)."""
+        codes = {node.name: node.stop() for node in reversed(self.nodes)}
+        os.sched_setaffinity(0, self.caller_cpus)
+        return codes
 
     def node(self, name: str) -> NodeProcess:
         return next(node for node in self.nodes if node.name == name)

@@ -404,17 +404,18 @@ def _supervision_section(c: ReportContext) -> list[str]:
             "",
             "## Supervision margin",
             "",
-            "Longest silence of a watched signal (peer heartbeats, force feed) a driver saw while following, "
+            "Longest silence of a watched signal (peer heartbeats, its drive feed) a driver saw while following, "
             "counted on its own running time; a silence above the cell's heartbeat timeout "
-            f"({c.model.supervision.heartbeat_timeout * 1e3:g} ms) stops.",
+            f"({c.model.supervision.heartbeat_timeout * 1e3:g} ms) stops. The movement authority's lead: how far "
+            "ahead of each grant its drives may go before they must stand still.",
             "",
-            "| driver | longest silence ms | loops following |",
-            "|---|---|---|",
+            "| driver | longest silence ms | loops following | authority lead ms (shortest, longest) |",
+            "|---|---|---|---|",
         ]
-        lines += [
-            f"| {name} | {max(values) * 1e3:.1f} | {len(values)} |"
-            for name, values in sorted(c.recording.following_silence.items())
-        ]
+        for name, values in sorted(c.recording.following_silence.items()):
+            leads = c.recording.authority_lead.get(name, [])
+            lead = f"{min(leads) * 1e3:.0f}, {max(leads) * 1e3:.0f}" if leads else "none"
+            lines.append(f"| {name} | {max(values) * 1e3:.1f} | {len(values)} | {lead} |")
     return lines
 
 

@@ -1,4 +1,4 @@
-"""How long a watched signal (a peer driver's heartbeat, the force feed, a driver's reports to the part sim) has
+"""How long a watched signal (a peer driver's heartbeat, a driver's own drive feed) has
 been silent, counted on the watcher's own running time, ROS-free.
 
 A watcher that misses its own loop deadline was itself not running: on this machine the whole VM pauses for up

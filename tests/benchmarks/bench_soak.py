@@ -1,6 +1,7 @@
 """Soak: repeated merges on the running simulated cell, back and forth between two poses through /execute_merge.
-Prints per-merge planning round trip and every process's memory, first, middle and last; asserts nothing.
-Run: source env.sh && python tests/benchmarks/bench_soak.py [merges]"""
+Prints per-merge planning round trip and every process's memory, first, middle and last, the false stops, and
+from the recorded bag the longest silence any driver saw while following and the movement authority's lead;
+asserts nothing. Run: source env.sh && python tests/benchmarks/bench_soak.py [merges]"""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import psutil
 
+from merging_bringup.bag_reader import read_recording
 from merging_bringup.demo import merge_request
 from merging_bringup.merge_client import MergeClient
 from merging_bringup.processes import System
@@ -70,6 +72,13 @@ def main() -> None:
     half = len(accepted) // 2
     print(f"goal acceptance (plan + publish) median first half {np.median(accepted[:half]) * 1e3:.1f} ms, "
           f"second half {np.median(accepted[half:]) * 1e3:.1f} ms; failures {sum(r[2] != 0 for r in rows)}")  # fmt: skip
+    stops = sum(r[2] == ExecuteMerge.Result.STOPPED for r in rows)
+    recording = read_recording(system.bag_directory)
+    silence = max(max(values) for values in recording.following_silence.values())
+    leads = np.concatenate([np.array(values) for values in recording.authority_lead.values()])
+    print(f"false stops {stops} of {len(rows)} merges; longest driver silence while following {silence * 1e3:.1f} ms "
+          f"(timeout {model.supervision.heartbeat_timeout * 1e3:.0f} ms); authority lead {leads.min() * 1e3:.0f}-"
+          f"{leads.max() * 1e3:.0f} ms")  # fmt: skip
 
 
 if __name__ == "__main__":
