@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
 from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError
-from merging_core.movement_authority import AUTHORITY_MARGIN, AuthorityGrant, authority_start_ns
+from merging_core.movement_authority import AUTHORITY_MARGIN, SAME_TRAJECTORY, AuthorityGrant, authority_start_ns
 from merging_core.path_stop import StopCommand, StoppingClock, StopRamp, design_stop, ramp_start_ns, trajectory_sampler
 from merging_core.system_model import default_model_path, load_model
 from merging_core.watchdog_clock import WatchdogClock
@@ -276,6 +276,10 @@ class AxisDriverNode(Node):
         # Supervision guards the motion: it is armed from the trajectory's common start, before which all axes hold.
         if trajectory is None or self.clock.command is not None or now < trajectory.start_time or state is None:
             return
+        lost = self._lost_peer(peer_silence, trajectory, now)
+        if lost is not None:
+            self._announce_stop(now, *lost)  # stop where the lost driver's drives stop
+            return
         sampled = seconds(state.header.stamp, self.epoch_ns)
         reason = detect_fault(
             self.limits,
@@ -286,23 +290,28 @@ class AxisDriverNode(Node):
             feed_silence,
             trajectory.planned_effort(sampled) if sampled >= trajectory.start_time else None,
         )
-        if reason is None:
-            return
-        lost = self._lost_peer_authority(peer_silence, trajectory)
-        if lost is not None:
-            self._announce_stop(now, lost, reason)  # stop where the lost driver's drives stop
-        else:
+        if reason is not None:
             self._request_stop(now, clock_now, reason)
 
-    def _lost_peer_authority(self, peer_silence: dict[str, float], trajectory) -> StopRamp | None:
-        """The ramp a silent peer's drives follow (its last authority or stop for this trajectory), if any."""
-        ramps = []
-        for peer, silence in peer_silence.items():
-            grant = authority_grant(self.peer_commands[peer][1], self.epoch_ns)
-            same_trajectory = grant is not None and abs(grant.trajectory_start - trajectory.start_time) < 1e-6
-            if silence > self.limits.heartbeat_timeout and same_trajectory:
-                ramps.append(grant.ramp)
-        return min(ramps, key=lambda ramp: ramp.standstill, default=None)
+    def _lost_peer(self, peer_silence: dict[str, float], trajectory, now: float) -> tuple[StopRamp, str] | None:
+        """A peer driver whose drives are about to finish their authority over this trajectory, and why: its
+        heartbeat silent beyond the timeout, or its authority's ramp due within AUTHORITY_MARGIN of now on the wall
+        clock (the deadline its drives keep, however long this driver was itself held off). The ramp its drives
+        follow, the earliest of several."""
+        lost = []
+        for peer, (_, msg) in self.peer_commands.items():
+            if msg.path_deceleration <= 0.0 or msg.stopping:
+                continue  # it grants nothing, or it stops on a ramp it has announced (PathStop)
+            if abs(seconds(msg.trajectory_start, self.epoch_ns) - trajectory.start_time) > SAME_TRAJECTORY:
+                continue
+            due = seconds(msg.ramp_start, self.epoch_ns) - now
+            if peer_silence[peer] > self.limits.heartbeat_timeout or due < AUTHORITY_MARGIN:
+                reason = (
+                    f"heartbeat of {peer} missing for {peer_silence[peer] * 1e3:.0f} ms (timeout "
+                    f"{self.limits.heartbeat_timeout * 1e3:.0f} ms): its drives end their authority in {due * 1e3:.0f} ms"
+                )
+                lost.append((authority_grant(msg, self.epoch_ns).ramp, reason))
+        return min(lost, key=lambda item: item[0].standstill, default=None)
 
     def _request_stop(self, now: float, clock_now, reason: str) -> None:
         """Design the shortest stop within every known axis' e-stop limits, to begin at ramp_start_ns (STOP_LEAD

@@ -67,7 +67,7 @@ def read_recording(bag: Path, namespace: str = "/") -> MergeRecording:
             if not topic.startswith(prefix):
                 continue
             relative = topic[len(prefix) :]
-            name, _, leaf = relative.rpartition("/")  # a positioner's name and its topic
+            name, _, leaf = relative.partition("/")  # a positioner's name and its topic (e.g. drive/command)
             if relative == PART_POSE_TOPIC:
                 recording.part_time.append(seconds(msg.header.stamp))
                 p, q = msg.pose.position, msg.pose.orientation

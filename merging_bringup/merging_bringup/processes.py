@@ -16,8 +16,8 @@ from merging_ros.process_signals import prepare_node_process
 def cpu_partition() -> tuple[set[int], set[int]]:
     """(control CPUs, other CPUs): the simulated cell, which executes the motion, and the drivers, at real-time
     priorities below it, share the last CPU this process may use; the planner, recorder and clients get the rest
-    (all CPUs on a single-CPU machine), so that the control nodes cannot starve the recorder (measured: with the
-    drivers free to use every CPU it fell 4 s behind) and the planner's bursts cannot delay a drive's step."""
+    (all CPUs on a single-CPU machine). With the drivers at real-time priority on every CPU the recorder fell 4 s
+    behind; at normal priority they joined stops late enough to brake at 2.2 x j_stop."""
     cpus = sorted(os.sched_getaffinity(0))
     control = {cpus[-1]}
     return control, set(cpus[:-1]) or control

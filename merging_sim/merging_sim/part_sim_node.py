@@ -40,7 +40,8 @@ MAX_STEP_GAP = 30.0  # s: a longer stall of this process is not caught up (it wo
 
 PARAMETERS = (
     NodeParameter("system_file", str(default_model_path()), "the cell's system YAML"),
-    NodeParameter("rate", 100.0, "Hz of publishing (integration runs in sub-steps of at most 1 ms)"),
+    NodeParameter("rate", 100.0, "Hz of the loop and of the part's pose and forces (integration: 1 ms sub-steps)"),
+    NodeParameter("drive_state_divider", 2, "the drives report every this many loop steps (50 Hz by default)"),
     NodeParameter("stiffness", 1e7, "N/m per axis of each ball joint (10 N/um)"),
     NodeParameter("damping_ratio", 0.7, "of the ball-joint compliance"),
     NodeParameter("servo_bandwidth", 100.0, "rad/s of each simulated drive's position loop"),
@@ -81,6 +82,7 @@ class PartSimNode(Node):
         self.events = collections.deque()  # (positioner index, what was heard): the executor appends, the loop takes
         self.started = False
         self.sequence = 0
+        self.drive_state_divider = int(parameters.drive_state_divider)
         self.state_publishers = []
         for index, (name, positioner) in enumerate(zip(self.names, self.model.positioners, strict=True)):
             self.create_subscription(
@@ -169,8 +171,9 @@ class PartSimNode(Node):
 
     def _publish(self, sample: CellSample) -> None:
         stamp = time_msg(round(sample.time * 1e9) + self.epoch_ns)
-        for index, publisher in enumerate(self.state_publishers):
-            publisher.publish(self._drive_state(index, sample, stamp))
+        if self.sequence % self.drive_state_divider == 0:
+            for index, publisher in enumerate(self.state_publishers):
+                publisher.publish(self._drive_state(index, sample, stamp))
         pose = PoseStamped(pose=pose_to_msg(sample.pose))
         pose.header.stamp, pose.header.frame_id = stamp, "world"
         self.pose_publisher.publish(pose)

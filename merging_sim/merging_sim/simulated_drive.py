@@ -15,10 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from merging_core.joint_trajectory import JointTrajectory
-from merging_core.movement_authority import AuthorityGrant
+from merging_core.movement_authority import SAME_TRAJECTORY, AuthorityGrant
 from merging_core.path_stop import StopCommand, StoppingClock
 
-SAME_TRAJECTORY = 1e-6  # s: a grant names its trajectory by the start, sent in integer ns
 LAG_FACTOR = 20.0  # a lagging axis' bandwidth is divided by this, and it loses its velocity feed-forward
 
 
