@@ -215,7 +215,7 @@ class AxisDriverNode(Node):
         if self.authority is None or self.authority[0] != start_ns:
             sample, a_stop, j_stop = self._stop_sampler(self.trajectory)
             self.authority = (start_ns, design_stop((start_ns - self.epoch_ns) * 1e-9, sample, a_stop, j_stop))
-        self.clock.extend(self.authority[1], (now_ns - self.epoch_ns) * 1e-9)
+        self.clock.extend(self.authority[1], (now_ns - self.epoch_ns) * 1e-9, self.trajectory.start_time)
 
     def _grant(self) -> AuthorityGrant:
         command = self.clock.command

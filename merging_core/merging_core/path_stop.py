@@ -246,12 +246,15 @@ class StoppingClock:
         self.command: StopCommand | None = None
         self.ramp: ClockRamp | None = None
 
-    def extend(self, authority: StopRamp, now: float) -> bool:
+    def extend(self, authority: StopRamp, now: float, motion_start: float = -math.inf) -> bool:
         """Take authority, a ramp that starts no earlier than the current one, as the new end of the authority;
-        refused once a stop is adopted or the current authority's ramp has begun at now (the drive finishes it)."""
+        refused once a stop is adopted or the current authority's ramp has begun at now (the drive finishes it).
+        Before motion_start (s, the trajectory's start, before which its reference holds still) the clock may be
+        anywhere before it without moving an axis, so an authority that ran out there is renewed."""
         if self.command is not None:
             return False
-        if self.ramp is not None and (now > self.ramp.start or authority.start < self.ramp.start):
+        renewable = now <= motion_start and authority.start >= now
+        if not renewable and self.ramp is not None and (now > self.ramp.start or authority.start < self.ramp.start):
             return False
         self.ramp = authority
         return True

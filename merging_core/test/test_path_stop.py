@@ -183,3 +183,16 @@ def test_authority_ends_on_the_common_grid_within_its_lead(now_ns, lead):
     start = authority_start_ns(now_ns, lead)
     assert start % AUTHORITY_STEP_NS == 0
     assert now_ns + shortest_lead(lead) * 1e9 - 1 < start <= now_ns + lead * 1e9 + 1
+
+
+def test_an_authority_that_ran_out_before_the_motion_start_is_renewed():
+    """A driver held off past its authority before its trajectory starts: the clock stood still before the start,
+    where the reference holds, so a new authority is taken; after the start it is not."""
+    clock = StoppingClock()
+    assert clock.extend(StopRamp(9.5, 5.0, 100.0), 9.2, motion_start=10.0)
+    assert clock.stopped(9.8)
+    assert clock.extend(StopRamp(10.2, 5.0, 100.0), 9.9, motion_start=10.0)
+    assert clock.state(10.1) == (10.1, 1.0, 0.0)
+    late = StoppingClock()
+    late.extend(StopRamp(10.3, 5.0, 100.0), 10.0, motion_start=10.0)
+    assert not late.extend(StopRamp(10.6, 5.0, 100.0), 10.4, motion_start=10.0)

@@ -140,7 +140,10 @@ class PartSimNode(Node):
             index, event = self.events.popleft()
             drive = self.cell.drives[index]
             if isinstance(event, AuthorityGrant):
+                refused = drive.refused
                 drive.grant(event, now)
+                if drive.refused != refused:
+                    self.get_logger().warning(f"simulated drives of {self.names[index]}: {drive.refused}")
             else:
                 drive.load(event)
 

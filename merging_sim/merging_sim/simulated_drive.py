@@ -92,8 +92,8 @@ class SimulatedDrive:
             self.clock.adopt(StopCommand(grant.ramp, grant.origin, grant.reason), now)
         elif self.clock.ramp is None and now > trajectory.start_time:
             self.refused = "first authority heard after the trajectory's start: holding"
-        else:
-            self.clock.extend(grant.ramp, now)
+        elif not self.clock.extend(grant.ramp, now, trajectory.start_time):
+            self.refused = "authority extended after its ramp began: finishing it"
 
     def demand(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(n, 3) reference position m, velocity m/s, acceleration m/s^2 at times (n,) s: the trajectory on the
