@@ -1,10 +1,12 @@
-"""Two real node processes over DDS: /plan_merge calls (refusals included), a trajectory topic to the driver,
-which forwards it to its drives and grants them movement authority ahead of now; SIGINT, exit 0 for both."""
+"""Real node processes over DDS: /plan_merge calls (refusals included), a trajectory topic to a driver, which
+subscribes to it only once its drives (the simulated cell) listen, forwards it to them and grants them movement
+authority ahead of now; SIGINT, exit 0 for all."""
 
 import math
 import time
 
 import pytest
+from builtin_interfaces.msg import Time
 from trajectory_msgs.msg import JointTrajectory
 
 from merging_bringup.processes import NodeProcess
@@ -28,6 +30,8 @@ def test_planner_and_driver_talk_over_dds_and_stop_cleanly(log_dir):
         log_dir,
     )
     driver.start()
+    drives = NodeProcess("drives", ["part_sim_node"], log_dir)
+    drives.start()
     graph = GraphClient()
     try:
         statuses, commands, forwarded = [], [], []
@@ -61,10 +65,12 @@ def test_planner_and_driver_talk_over_dds_and_stop_cleanly(log_dir):
         assert trajectory.joint_names == ["positioner_1_x", "positioner_1_y", "positioner_1_z"]
         graph.wait_for(lambda: publisher.get_subscription_count() > 0, 30.0, "the driver's trajectory subscription")
         published = time.time()
-        publisher.publish(trajectory)  # stamp 0: start now (AUTHORITY_MARGIN after receipt)
+        start_ns = time.time_ns() + 3_000_000_000  # nothing moves while the grants are checked
+        trajectory.header.stamp = Time(sec=start_ns // 1_000_000_000, nanosec=start_ns % 1_000_000_000)
+        publisher.publish(trajectory)
         graph.wait_for(lambda: forwarded and len(commands) > 20 and commands[-1].path_deceleration > 0, 10.0, "grants")
         start = seconds(forwarded[0].header.stamp)
-        assert published < start < time.time() + 1.0  # stamped with the start the driver gave it
+        assert start == start_ns * 1e-9 and published < start  # forwarded with its start
         assert [list(p.positions) for p in forwarded[0].points] == [list(p.positions) for p in trajectory.points]
         grants = [c for c in commands if c.path_deceleration > 0]
         lead = load_model(default_model_path()).supervision.authority_lead
@@ -77,7 +83,7 @@ def test_planner_and_driver_talk_over_dds_and_stop_cleanly(log_dir):
         assert sequences == list(range(sequences[0], sequences[0] + len(sequences)))
     finally:
         graph.close()
-        codes = {p.name: p.stop() for p in (planner, driver)}
-    for process in (planner, driver):
+        codes = {p.name: p.stop() for p in (planner, driver, drives)}
+    for process in (planner, driver, drives):
         assert "terminate called" not in process.output(), process.output()
-    assert codes == {"planner": 0, "driver": 0}, {p.name: p.output()[-2000:] for p in (planner, driver)}
+    assert codes == {"planner": 0, "driver": 0, "drives": 0}, {p.name: p.output()[-2000:] for p in (planner, driver)}

@@ -45,6 +45,7 @@ from merging_ros.trajectory_messages import accept_message, authority_grant, dri
 from .supervision import SupervisionLimits, detect_fault
 
 DRIVE_FEED = "drive feed"  # the watched signal of this driver's own drives
+CONNECTION_CHECK = 0.1  # s between looks, at start-up, for the drives' node on the command topics
 
 PARAMETERS = (
     NodeParameter("positioner", "positioner_1", "the positioner this driver drives (its namespace is <cell>/<it>)"),
@@ -97,7 +98,10 @@ class AxisDriverNode(Node):
         self.drive_command_publisher = self.create_publisher(DriveCommand, DRIVE_COMMAND_TOPIC, STATE_QOS)
         path_stop_topic = cell_name(self.get_namespace(), PATH_STOP_TOPIC)
         self.stop_publisher = self.create_publisher(PathStopMsg, path_stop_topic, STATE_QOS)
-        self.create_subscription(JointTrajectoryMsg, JOINT_TRAJECTORY_TOPIC, self._on_trajectory, 10)
+        # The trajectory topic is subscribed once the drives are connected: the planner (and clients) see a driver
+        # as available only then, so no trajectory is published that its drives could miss.
+        self.trajectory_subscription = None
+        self.connection_timer = self.create_timer(CONNECTION_CHECK, self._connect_when_drives_listen)
         self.create_subscription(JointTrajectoryControllerState, DRIVE_STATE_TOPIC, self._on_drive_state, STATE_QOS)
         self.create_subscription(PathStopMsg, path_stop_topic, self._on_path_stop, 10)
         for peer, positioner in zip(names, model.positioners, strict=True):
@@ -117,6 +121,32 @@ class AxisDriverNode(Node):
         self.loop = PeriodicLoop(self, self.period, self._control_step, int(parameters.realtime_priority))
         self.loop.start()
         self.get_logger().info(f"ready: {self.positioner} at {1.0 / self.period:.0f} Hz")
+
+    def _drives_listen(self) -> bool:
+        """True once the drives report and the node that reports for them subscribes to this driver's
+        drive/trajectory and drive/command (discovery here takes seconds, and may complete topic by topic)."""
+        if self.drive_state is None:
+            return False
+        drives = {
+            (i.node_name, i.node_namespace)
+            for i in self.get_publishers_info_by_topic(self.resolve_topic_name(DRIVE_STATE_TOPIC))
+        }
+        return all(
+            drives
+            & {
+                (i.node_name, i.node_namespace)
+                for i in self.get_subscriptions_info_by_topic(self.resolve_topic_name(topic))
+            }
+            for topic in (DRIVE_TRAJECTORY_TOPIC, DRIVE_COMMAND_TOPIC)
+        )
+
+    def _connect_when_drives_listen(self) -> None:
+        if self.trajectory_subscription is None and self._drives_listen():
+            self.trajectory_subscription = self.create_subscription(
+                JointTrajectoryMsg, JOINT_TRAJECTORY_TOPIC, self._on_trajectory, 10
+            )
+            self.connection_timer.cancel()
+            self.get_logger().info("drives connected: accepting trajectories")
 
     def _now(self) -> float:
         return (self.get_clock().now().nanoseconds - self.epoch_ns) * 1e-9
