@@ -45,8 +45,8 @@ def newton_residual(recording, model, window: float = 0.1) -> float:
 def dynamic_force_deviation(recording, model) -> tuple[float, float]:
     """(largest deviation N, dynamic peak N) of the recorded axis forces' dynamic part from the planned one, while
     the plan accelerates: both less the static load at the recorded attitude (dynamics.axis_forces at rest); the
-    plan's axis forces are the executed plan's efforts (report.planned_axis_values) at the middle of each recorded
-    force interval."""
+    plan's axis forces are the executed plan's efforts (report.planned_axis_values) averaged over each recorded force
+    interval."""
     forces = dict(zip(recording.force_time, np.array(recording.axis_force), strict=True))
     both = [k for k, t in enumerate(recording.part_time) if t in forces]
     times = np.array(recording.part_time)[both]
@@ -54,9 +54,15 @@ def dynamic_force_deviation(recording, model) -> tuple[float, float]:
     zero = np.zeros((len(times), 3))
     static = axis_forces(model, rotations, zero, zero, zero, np.zeros((len(times), 12)))
     recorded = np.array([forces[t] for t in times])
-    middle = np.concatenate([[times[0]], (times[1:] + times[:-1]) / 2])
+    # each recorded force is the mean over the interval that ends at its stamp: the plan's mean over the same interval
+    # (1 ms samples), so that an interval the simulated cell caught up after a delay compares like with like
+    begins = np.concatenate([[times[0] - 0.01], times[:-1]])
     event = executed_plan(recording)
-    planned, accelerations = planned_axis_values(event, middle), planned_axis_values(event, middle, "accelerations")
+    planned, accelerations = np.zeros((len(times), 12)), np.zeros((len(times), 12))
+    for k, (begin, end) in enumerate(zip(begins, times, strict=True)):
+        instants = np.linspace(begin, end, max(2, round((end - begin) / 1e-3) + 1))
+        planned[k] = planned_axis_values(event, instants).mean(axis=0)
+        accelerations[k] = np.abs(planned_axis_values(event, instants, "accelerations")).max(axis=0)
     accelerating = np.abs(accelerations).max(axis=1) > 1e-6
     planned_dynamic, recorded_dynamic = planned - static, recorded - static
     return float(np.abs(recorded_dynamic - planned_dynamic)[accelerating].max()), float(np.abs(planned_dynamic).max())

@@ -1,11 +1,13 @@
 """System-test fixtures: every pytest session gets its own ROS_DOMAIN_ID and localhost-only discovery.
 
-Load. A system test that runs a merge fails if this machine holds a driver's control loop off for longer than the
-cell's heartbeat timeout (50 ms): its peers then make a coordinated stop, which is the right reaction while the
-simulated servo runs inside the driver process (a stalled driver's axes stall too), and the test fails naming that
-driver's silence. Measured here: once in about 270 merges (tests/benchmarks/bench_soak.py), and in 2 of the last 5
-fresh-clone runs of the suite (~20 merges each) on this 2-core VM, which pauses vCPUs. A 150 ms timeout was tried
-and turned such a stall into a 24 kN internal-force stop instead. No test is rerun automatically.
+Load. The drives execute in the simulated cell under movement authority, so a driver held off for less than the
+cell's heartbeat timeout (200 ms) changes nothing in the motion (tests/test_faults.py pauses one for 0.1 s); one
+held off for longer, or the cell itself, still makes a coordinated stop, which is the right reaction, and the test
+fails naming the silence. Measured on this 2-core VM (fresh clones of main at 847361c): 2 of 3 consecutive runs of
+the whole suite passed; the third failed in the SIGINT start-up stress (a planner that did not exit within 15 s of
+a SIGINT 2.6 s after its start, 1 of 30 instants), none from load. With one busy loop per core the run failed 4
+tests: two stops on a peer whose authority was due within 0.1 s (a driver held off > 0.3 s), and the dynamic axis
+forces 11-13 % off the plan against the 10 % asserted. No test is rerun automatically.
 """
 
 import os

@@ -1,6 +1,6 @@
 """The coordinated-execution action on the running simulated cell: feedback while merging, success at the target,
 and cancel ending in a path-consistent stop.
-A machine that stalls a control loop can stop a merge: the measured rate is in tests/conftest.py."""
+A machine that holds a driver off for longer than the heartbeat timeout stops a merge: see tests/conftest.py."""
 
 import time
 

@@ -1,6 +1,6 @@
 """Faults injected into the running simulated cell (`merging-demo --inject`): each ends in the documented safe
 behaviour, proven from the recorded bag.
-A machine that stalls a control loop can stop a merge: the measured rate is in tests/conftest.py."""
+A machine that holds a driver off for longer than the heartbeat timeout stops a merge: see tests/conftest.py."""
 
 import subprocess
 import sys

@@ -1,6 +1,6 @@
 """The whole cell in simulation, as `make demo` runs it: separate node processes, a merge from the measured pose,
 the bag read back by two independent readers (rosbags, mcap-ros2-support), clean exits.
-A machine that stalls a control loop can stop a merge: the measured rate is in tests/conftest.py."""
+A machine that holds a driver off for longer than the heartbeat timeout stops a merge: see tests/conftest.py."""
 
 import subprocess
 import sys

@@ -1,6 +1,6 @@
 """A whole cell runs under a namespace by remapping alone (`__ns:=/cell_a`): every topic, service and action of
 the cell lives under /cell_a, a merge executes there, and the recorder records it.
-A machine that stalls a control loop can stop a merge: the measured rate is in tests/conftest.py."""
+A machine that holds a driver off for longer than the heartbeat timeout stops a merge: see tests/conftest.py."""
 
 import os
 
