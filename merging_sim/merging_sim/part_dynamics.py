@@ -82,17 +82,6 @@ class CompliantPart:
         self.joint_forces = static_preload(model, self.state.rotation)
         self.max_step = min(MAX_STEP, STABLE_PHASE / self.natural_frequency())  # s
 
-    def ball_joints(self) -> tuple[np.ndarray, np.ndarray]:
-        """(4, 3) world positions m and velocities m/s of the ball-joint centres on the part."""
-        arms = lever_arms(self.model, self.state.rotation)[0]
-        return arms + self.state.position, self.state.velocity + cross(self.state.angular_velocity, arms)
-
-    def forces(self, tips: np.ndarray, tip_velocities: np.ndarray, preload: np.ndarray) -> np.ndarray:
-        """(4, 3) force on the part at each joint for tip positions m and velocities m/s (world) and the static
-        preload (4, 3) N at the current attitude."""
-        joints, joint_velocities = self.ball_joints()
-        return preload + self.stiffness * (tips - joints) + self.damping * (tip_velocities - joint_velocities)
-
     def natural_frequency(self) -> float:
         """rad/s, the highest of the part's six modes on the joint springs (M^-1 K, K = k W W^T) at its attitude."""
         structure = structure_matrix(self.model, self.state.rotation)[0]
@@ -112,7 +101,7 @@ class CompliantPart:
         total = np.zeros((4, 3))
         stiffness, damping, mass = self.stiffness, self.damping, model.part_mass
         for tip, tip_velocity in zip(tips, tip_velocities, strict=True):
-            arms = model.ball_joints @ state.rotation.T
+            arms = lever_arms(model, state.rotation)[0]
             joint_velocities = state.velocity + cross(state.angular_velocity, arms)
             forces = preload + stiffness * (tip - arms - state.position) + damping * (tip_velocity - joint_velocities)
             total += forces
