@@ -1,13 +1,15 @@
 """System-test fixtures: every pytest session gets its own ROS_DOMAIN_ID and localhost-only discovery.
 
 Load. The drives execute in the simulated cell under movement authority, so a driver held off for less than the
-cell's heartbeat timeout (200 ms) changes nothing in the motion (tests/test_faults.py pauses one for 0.1 s); one
+cell's heartbeat timeout (300 ms) changes nothing in the motion (tests/test_faults.py pauses one for 0.1 s); one
 held off for longer, or the cell itself, still makes a coordinated stop, which is the right reaction, and the test
 fails naming the silence. Measured on this 2-core VM (fresh clones of main at 847361c): 2 of 3 consecutive runs of
 the whole suite passed; the third failed in the SIGINT start-up stress (a planner that did not exit within 15 s of
 a SIGINT 2.6 s after its start, 1 of 30 instants), none from load. With one busy loop per core the run failed 4
 tests: two stops on a peer whose authority was due within 0.1 s (a driver held off > 0.3 s), and the dynamic axis
-forces 11-13 % off the plan against the 10 % asserted. No test is rerun automatically.
+forces 11-13 % off the plan against the 10 % asserted. At 847361c+ (a 200 ms timeout, 0.35 s lead) a run also
+stopped on drivers held off ~150 ms whose watchers were ~80 ms behind; the lead is 0.5 s and the timeout 300 ms
+since. No test is rerun automatically.
 """
 
 import os

@@ -47,9 +47,9 @@ class Supervision:
     of a lost driver the time to stop on the same ramp as its drives."""
 
     path_tolerance: float = 2e-4
-    heartbeat_timeout: float = 0.2
+    heartbeat_timeout: float = 0.3
     internal_force_alarm: float = 1000.0
-    authority_lead: float = 0.35
+    authority_lead: float = 0.5
 
 
 SUPERVISION_FIELDS = tuple(f.name for f in dataclasses.fields(Supervision))

@@ -45,8 +45,8 @@ def test_default_scenario_numbers(model):
         ),
         (lambda d: d["axis_defaults"]["y"].__setitem__("v_max", float("nan")), "v_max: must be finite"),
         (
-            lambda d: d.__setitem__("supervision", {"heartbeat_timeout": 0.3}),
-            "supervision: heartbeat_timeout 0.3 s + 0.1 s exceeds the shortest authority lead 0.300 s",
+            lambda d: d.__setitem__("supervision", {"heartbeat_timeout": 0.4}),
+            "supervision: heartbeat_timeout 0.4 s + 0.1 s exceeds the shortest authority lead 0.450 s",
         ),
     ],
 )
