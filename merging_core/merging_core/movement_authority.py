@@ -18,7 +18,7 @@ from .path_stop import StopRamp
 AUTHORITY_STEP_NS = 50_000_000  # ns between the instants at which an authority may end
 # s: the time a driver's stop needs from its decision to its drives (its loop step, delivery, the drive's cycle):
 # heartbeat_timeout + AUTHORITY_MARGIN must fit in the shortest lead, authority_lead - AUTHORITY_STEP
-AUTHORITY_MARGIN = 0.1
+AUTHORITY_MARGIN = 0.25
 SAME_TRAJECTORY = 1e-6  # s: a grant names its trajectory by the start, sent in integer ns
 
 

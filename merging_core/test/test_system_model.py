@@ -46,7 +46,7 @@ def test_default_scenario_numbers(model):
         (lambda d: d["axis_defaults"]["y"].__setitem__("v_max", float("nan")), "v_max: must be finite"),
         (
             lambda d: d.__setitem__("supervision", {"heartbeat_timeout": 0.4}),
-            "supervision: heartbeat_timeout 0.4 s + 0.1 s exceeds the shortest authority lead 0.450 s",
+            "supervision: heartbeat_timeout 0.4 s + 0.25 s exceeds the shortest authority lead 0.550 s",
         ),
     ],
 )
