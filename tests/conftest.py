@@ -7,9 +7,9 @@ fails naming the silence. Measured on this 2-core VM (fresh clones of main at 84
 the whole suite passed; the third failed in the SIGINT start-up stress (a planner that did not exit within 15 s of
 a SIGINT 2.6 s after its start, 1 of 30 instants), none from load. With one busy loop per core the run failed 4
 tests: two stops on a peer whose authority was due within 0.1 s (a driver held off > 0.3 s), and the dynamic axis
-forces 11-13 % off the plan against the 10 % asserted. At 847361c+ (a 200 ms timeout, 0.35 s lead) a run also
-stopped on drivers held off ~150 ms whose watchers were ~80 ms behind; the lead is 0.5 s and the timeout 300 ms
-since. No test is rerun automatically.
+forces 11-13 % off the plan against the 10 % asserted. Later runs stopped on drivers held off ~150 ms whose
+watchers were themselves ~100 ms behind; since then the lead is 0.6 s, the timeout 300 ms and the peers' margin
+0.25 s (a fresh clone then passed 164/164). No test is rerun automatically.
 """
 
 import os
