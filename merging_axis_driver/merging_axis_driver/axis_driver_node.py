@@ -29,13 +29,13 @@ from merging_ros.topics import (
     CONTROLLER_STATE_TOPIC,
     DRIVE_COMMAND_TOPIC,
     DRIVE_STATE_TOPIC,
-    DRIVE_TRAJECTORY_QOS,
     DRIVE_TRAJECTORY_TOPIC,
     DRIVER_STATUS_TOPIC,
     JOINT_STATES_TOPIC,
     JOINT_TRAJECTORY_TOPIC,
     PATH_STOP_TOPIC,
     STATE_QOS,
+    TRAJECTORY_QOS,
     TRAJECTORY_WATCH_QOS,
     cell_name,
     positioner_topic,
@@ -93,7 +93,7 @@ class AxisDriverNode(Node):
         )
         self.status_publisher = self.create_publisher(DriverStatus, DRIVER_STATUS_TOPIC, STATE_QOS)
         self.drive_trajectory_publisher = self.create_publisher(
-            JointTrajectoryMsg, DRIVE_TRAJECTORY_TOPIC, DRIVE_TRAJECTORY_QOS
+            JointTrajectoryMsg, DRIVE_TRAJECTORY_TOPIC, TRAJECTORY_QOS
         )
         self.drive_command_publisher = self.create_publisher(DriveCommand, DRIVE_COMMAND_TOPIC, STATE_QOS)
         path_stop_topic = cell_name(self.get_namespace(), PATH_STOP_TOPIC)

@@ -24,10 +24,10 @@ from merging_ros.topics import (
     BALL_JOINT_FORCES_TOPIC,
     DRIVE_COMMAND_TOPIC,
     DRIVE_STATE_TOPIC,
-    DRIVE_TRAJECTORY_QOS,
     DRIVE_TRAJECTORY_TOPIC,
     PART_POSE_TOPIC,
     STATE_QOS,
+    TRAJECTORY_QOS,
     positioner_topic,
 )
 from merging_ros.trajectory_messages import accept_message, authority_grant
@@ -89,7 +89,7 @@ class PartSimNode(Node):
                 JointTrajectoryMsg,
                 positioner_topic(name, DRIVE_TRAJECTORY_TOPIC),
                 self._trajectory_callback(index, positioner),
-                DRIVE_TRAJECTORY_QOS,
+                TRAJECTORY_QOS,
             )
             self.create_subscription(
                 DriveCommand,
