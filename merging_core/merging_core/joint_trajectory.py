@@ -41,11 +41,12 @@ def quintic_hermite(start: AxisState, end: AxisState, duration: float, t: float)
 
 @dataclass(frozen=True)
 class JointTrajectory:
-    """Validated points in the driver's joint order; start_time in s of the driver's clock."""
+    """Validated points in the driver's joint order (k axes: a positioner's 3, or one drive's 1); start_time in s of
+    the driver's clock."""
 
     start_time: float
     times: np.ndarray  # (n,) s from start, strictly increasing
-    positions: np.ndarray  # (n, 3)
+    positions: np.ndarray  # (n, k)
     velocities: np.ndarray
     accelerations: np.ndarray
     state_at_receipt: AxisState
@@ -58,7 +59,7 @@ class JointTrajectory:
     def sample(self, now: float) -> AxisState:
         t = now - self.start_time
         if t >= self.times[-1]:
-            return AxisState(self.positions[-1], np.zeros(3), np.zeros(3))
+            return AxisState(self.positions[-1], np.zeros_like(self.positions[-1]), np.zeros_like(self.positions[-1]))
         if t < 0.0:
             return self.state_at_receipt
         k = int(np.searchsorted(self.times, t, side="right"))

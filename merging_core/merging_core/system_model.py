@@ -56,6 +56,24 @@ SUPERVISION_FIELDS = tuple(f.name for f in dataclasses.fields(Supervision))
 
 
 @dataclass(frozen=True)
+class Canopen:
+    """The CiA 402 backend's buses (merging_core.cia402_profile): one CAN channel per positioner on a python-can
+    interface, the node ids of its x, y, z drives, the master's node id, the SYNC and heartbeat periods (s) and the
+    position encoders' increments per metre."""
+
+    interface: str = "socketcan"
+    channels: tuple[str, ...] = ("can0", "can1", "can2", "can3")
+    node_ids: tuple[tuple[int, int, int], ...] = ((11, 12, 13), (21, 22, 23), (31, 32, 33), (41, 42, 43))
+    master_node_id: int = 127
+    sync_period: float = 0.02
+    heartbeat_period: float = 0.1
+    increments_per_metre: float = 1e8
+
+
+CANOPEN_FIELDS = tuple(f.name for f in dataclasses.fields(Canopen))
+
+
+@dataclass(frozen=True)
 class Positioner:
     """A 3-axis positioner: ball-joint centre in the part frame (m) and its x, y, z axes."""
 
@@ -92,6 +110,7 @@ class SystemModel:
     nominal_position: np.ndarray
     nominal_rotation: Rotation
     supervision: Supervision = Supervision()
+    canopen: Canopen = Canopen()
 
     @property
     def joint_names(self) -> list[str]:
@@ -187,7 +206,9 @@ def _rotation(quaternion: np.ndarray, key: str) -> Rotation:
 def model_from_dict(data: dict) -> SystemModel:
     """Validate a parsed system file and build the model; raises ConfigError naming the key."""
     data = _mapping(data, "<root>")
-    _reject_unknown(data, ("part", "gravity", "nominal_pose", "axis_defaults", "positioners", "supervision"), "<root>")
+    _reject_unknown(
+        data, ("part", "gravity", "nominal_pose", "axis_defaults", "positioners", "supervision", "canopen"), "<root>"
+    )
     part = _mapping(_require(data, "part", "<root>"), "part")
     _reject_unknown(part, ("mass", "inertia"), "part")
     mass = _number(_require(part, "mass", "part"), "part.mass", positive=True)
@@ -269,12 +290,61 @@ def model_from_dict(data: dict) -> SystemModel:
         )
     return SystemModel(
         supervision=supervision,
+        canopen=_canopen(_mapping(data.get("canopen", {}), "canopen")),
         part_mass=mass,
         part_inertia=inertia,
         gravity=gravity,
         positioners=tuple(positioners),
         nominal_position=nominal_position,
         nominal_rotation=nominal_rotation,
+    )
+
+
+def _node_id(value, key: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 127:
+        raise ConfigError(f"{key}: expected a CANopen node id 1..127, got {value!r}")
+    return value
+
+
+def _canopen(fields: dict) -> Canopen:
+    _reject_unknown(fields, CANOPEN_FIELDS, "canopen")
+    default = Canopen()
+    channels = fields.get("channels", list(default.channels))
+    if not isinstance(channels, list) or len(channels) != 4 or not all(isinstance(c, str) and c for c in channels):
+        raise ConfigError(f"canopen.channels: expected 4 channel names, one per positioner, got {channels!r}")
+    node_ids = fields.get("node_ids", [list(ids) for ids in default.node_ids])
+    if (
+        not isinstance(node_ids, list)
+        or len(node_ids) != 4
+        or not all(isinstance(r, list) and len(r) == 3 for r in node_ids)
+    ):
+        raise ConfigError(f"canopen.node_ids: expected 4 lists of 3 node ids (x, y, z), got {node_ids!r}")
+    ids = tuple(
+        tuple(_node_id(v, f"canopen.node_ids[{i}][{j}]") for j, v in enumerate(r)) for i, r in enumerate(node_ids)
+    )
+    master = _node_id(fields.get("master_node_id", default.master_node_id), "canopen.master_node_id")
+    for i, row in enumerate(ids):
+        if len(set(row)) < 3 or master in row:
+            raise ConfigError(
+                f"canopen.node_ids[{i}]: {list(row)} must be distinct and differ from the master's {master}"
+            )
+    interface = fields.get("interface", default.interface)
+    if not isinstance(interface, str) or not interface:
+        raise ConfigError(f"canopen.interface: expected a python-can interface name, got {interface!r}")
+    return Canopen(
+        interface=interface,
+        channels=tuple(channels),
+        node_ids=ids,
+        master_node_id=master,
+        sync_period=_number(fields.get("sync_period", default.sync_period), "canopen.sync_period", positive=True),
+        heartbeat_period=_number(
+            fields.get("heartbeat_period", default.heartbeat_period), "canopen.heartbeat_period", positive=True
+        ),
+        increments_per_metre=_number(
+            fields.get("increments_per_metre", default.increments_per_metre),
+            "canopen.increments_per_metre",
+            positive=True,
+        ),
     )
 
 

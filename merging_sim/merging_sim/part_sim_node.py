@@ -1,6 +1,7 @@
 """part_sim_node: the simulated cell (merging_sim.simulated_cell): the 12 drives, which execute what their drivers
-grant them, and the part they hold. Per positioner it listens on drive/trajectory and drive/command and publishes
-drive/state; for the cell it publishes the part's pose and ball-joint forces."""
+grant them, and the part they hold. With the sim backend, per positioner it listens on drive/trajectory and
+drive/command and publishes drive/state; with the cia402 backend its drives are CiA 402 drives on one CAN bus per
+positioner (merging_sim.emulated_drives). For the cell it publishes the part's pose and ball-joint forces."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from trajectory_msgs.msg import JointTrajectoryPoint
 
+from merging_core import cia402_profile
 from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError
 from merging_core.movement_authority import AuthorityGrant
 from merging_core.pose import Pose
@@ -32,10 +34,12 @@ from merging_ros.topics import (
 )
 from merging_ros.trajectory_messages import accept_message, authority_grant
 
-from .sim_faults import parse_sim_fault
+from .emulated_drives import EmulatedPositionerDrives, units_of
+from .sim_faults import CANOPEN_FAULTS, parse_sim_fault
 from .simulated_cell import CellSample, SimulatedCell
 
 MAX_STEP_GAP = 30.0  # s: a longer stall of this process is not caught up (it would take seconds to integrate)
+BACKENDS = ("sim", "cia402")
 
 
 PARAMETERS = (
@@ -48,6 +52,9 @@ PARAMETERS = (
     NodeParameter("initial_pose", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], "x y z m, qx qy qz qw of the part at start"),
     NodeParameter("faults", [""], "simulated drive faults, each stall|lag:<joint>@<s after the trajectory start>"),
     NodeParameter("realtime_priority", 0, "SCHED_FIFO priority of the loop, 0 = normal scheduling"),
+    NodeParameter("backend", "sim", "how the drivers reach the drives: sim (ROS topics) or cia402 (CANopen)"),
+    NodeParameter("can_interface", "", "cia402: the python-can interface of the buses ('' = the system file's)"),
+    NodeParameter("can_channels", [""], "cia402: one channel per positioner ('' = the system file's)"),
 )
 
 
@@ -67,14 +74,21 @@ class PartSimNode(Node):
         self.model = load_model(parameters.system_file)
         values = list(parameters.initial_pose)
         initial = Pose.from_position_quaternion(values[:3], values[3:], "initial_pose")
+        if parameters.backend not in BACKENDS:
+            raise ValueError(f"backend {parameters.backend!r}: expected one of {list(BACKENDS)}")
+        self.canopen = parameters.backend == "cia402"
         self.cell = SimulatedCell(
             self.model,
             initial,
             stiffness=float(parameters.stiffness),
             damping_ratio=float(parameters.damping_ratio),
             bandwidth=float(parameters.servo_bandwidth),
+            axes_per_drive=1 if self.canopen else 3,
         )
         self.faults = [parse_sim_fault(text, self.model.joint_names) for text in parameters.faults if text]
+        for fault in self.faults:
+            if fault.kind in CANOPEN_FAULTS and not self.canopen:
+                raise ValueError(f"fault {fault.text!r} needs the cia402 backend (backend is {parameters.backend!r})")
         self.injected = set()
         self.epoch_ns = clock_epoch_ns(self.get_clock().now().nanoseconds)
         self.names = [p.name for p in self.model.positioners]
@@ -84,6 +98,17 @@ class PartSimNode(Node):
         self.sequence = 0
         self.drive_state_divider = int(parameters.drive_state_divider)
         self.state_publishers = []
+        self.buses = self._connect_buses(parameters) if self.canopen else []
+        if not self.canopen:
+            self._subscribe_drive_topics()
+        self.pose_publisher = self.create_publisher(PoseStamped, PART_POSE_TOPIC, STATE_QOS)
+        self.forces_publisher = self.create_publisher(BallJointForces, BALL_JOINT_FORCES_TOPIC, STATE_QOS)
+        self.loop = PeriodicLoop(self, self.period, self._step, int(parameters.realtime_priority))
+        self.loop.start()
+        self.get_logger().info(f"ready: part of {self.model.part_mass:.0f} kg on {len(self.names)} ball joints")
+
+    def _subscribe_drive_topics(self) -> None:
+        """The sim backend: per positioner, drive/trajectory and drive/command in, drive/state out."""
         for index, (name, positioner) in enumerate(zip(self.names, self.model.positioners, strict=True)):
             self.create_subscription(
                 JointTrajectoryMsg,
@@ -102,11 +127,21 @@ class PartSimNode(Node):
                     JointTrajectoryControllerState, positioner_topic(name, DRIVE_STATE_TOPIC), STATE_QOS
                 )
             )
-        self.pose_publisher = self.create_publisher(PoseStamped, PART_POSE_TOPIC, STATE_QOS)
-        self.forces_publisher = self.create_publisher(BallJointForces, BALL_JOINT_FORCES_TOPIC, STATE_QOS)
-        self.loop = PeriodicLoop(self, self.period, self._step, int(parameters.realtime_priority))
-        self.loop.start()
-        self.get_logger().info(f"ready: part of {self.model.part_mass:.0f} kg on {len(self.names)} ball joints")
+
+    def _connect_buses(self, parameters) -> list[EmulatedPositionerDrives]:
+        """The emulated CiA 402 drives, one bus per positioner."""
+        config = self.model.canopen
+        interface = parameters.can_interface or config.interface
+        channels = [channel for channel in parameters.can_channels if channel] or list(config.channels)
+        if len(channels) != len(self.names):
+            raise ValueError(f"can_channels {channels}: expected one per positioner ({len(self.names)})")
+        buses = []
+        for index, (positioner, node_ids) in enumerate(zip(self.model.positioners, config.node_ids, strict=True)):
+            units = units_of(positioner, config.increments_per_metre)
+            bus = EmulatedPositionerDrives(index, node_ids, units, config, self.epoch_ns)
+            bus.connect(interface, channels[index])
+            buses.append(bus)
+        return buses
 
     def _now(self) -> float:
         return (self.get_clock().now().nanoseconds - self.epoch_ns) * 1e-9
@@ -146,13 +181,23 @@ class PartSimNode(Node):
                     self.get_logger().warning(f"simulated drives of {self.names[index]}: {drive.refused}")
             else:
                 drive.load(event)
+        for bus in self.buses:
+            for refusal in bus.hand_over(self.cell, now):
+                self.get_logger().warning(f"emulated {refusal}")
 
     def _inject_faults(self, now: float) -> None:
         for fault in self.faults:
-            trajectory = self.cell.drives[fault.positioner].trajectory
+            trajectory = self.cell.drive_of(3 * fault.positioner).trajectory
             if fault in self.injected or trajectory is None or now - trajectory.start_time < fault.time:
                 continue
-            self.cell.servos.inject(fault.kind, 3 * fault.positioner + fault.axis)
+            if fault.kind == "drive_fault":
+                self.buses[fault.positioner].drives[fault.axis].fault(cia402_profile.EMCY_DRIVE_FAULT)
+            elif fault.kind == "drive_heartbeat":
+                self.buses[fault.positioner].heartbeats_stopped = True
+            elif fault.kind == "bus_silence":
+                self.buses[fault.positioner].network.silent = True
+            else:
+                self.cell.servos.inject(fault.kind, 3 * fault.positioner + fault.axis)
             self.injected.add(fault)
             self.get_logger().warning(f"simulated drive fault injected: {fault.text}")
 
@@ -171,6 +216,17 @@ class PartSimNode(Node):
         sample = self.cell.advance(now)
         if sample is not None:
             self._publish(sample)
+            for index, bus in enumerate(self.buses):
+                bus.update(
+                    sample.demand_position[index],
+                    sample.position[index],
+                    sample.velocity[index],
+                    sample.axis_force[index],
+                )
+                drives = self.cell.drives[3 * index : 3 * index + 3]
+                bus.finish_faults([drive.clock.stopped(sample.time) for drive in drives])
+        for bus in self.buses:
+            bus.tick(now)
 
     def _publish(self, sample: CellSample) -> None:
         stamp = time_msg(round(sample.time * 1e9) + self.epoch_ns)
@@ -209,6 +265,8 @@ class PartSimNode(Node):
 
     def destroy_node(self):
         self.loop.stop()
+        for bus in self.buses:
+            bus.disconnect()
         return super().destroy_node()
 
 

@@ -59,15 +59,23 @@ class SimulatedCell:
         stiffness: float,
         damping_ratio: float,
         bandwidth: float,
+        axes_per_drive: int = 3,
     ):
+        """axes_per_drive: 3, a positioner's drives fed as one (over ROS), or 1, a drive per axis (CiA 402); drives
+        in joint_names order."""
         self.model = model
         self.part = CompliantPart(model, initial, stiffness=stiffness, damping_ratio=damping_ratio)
         axes = inverse_kinematics(model, initial)
-        self.drives = [SimulatedDrive(position) for position in axes.reshape(4, 3)]
+        self.axes_per_drive = axes_per_drive
+        self.drives = [SimulatedDrive(position) for position in axes.reshape(-1, axes_per_drive)]
         self.servos = ServoLoops(axes, bandwidth)
         self.step = SUB_STEP / int(np.ceil(SUB_STEP / self.part.max_step))
         self.steps = 0  # sub-steps taken since the grid's origin
         self.origin = 0.0  # s, the grid's origin
+
+    def drive_of(self, axis: int) -> SimulatedDrive:
+        """The drive of axis (0..11, joint_names order)."""
+        return self.drives[axis // self.axes_per_drive]
 
     @property
     def time(self) -> float:

@@ -70,7 +70,8 @@ class ServoLoops:
 
 
 class SimulatedDrive:
-    """The trajectory generator of one positioner's drives: its buffered trajectory on a clock under authority."""
+    """The trajectory generator of k axes (a positioner's three, or one CiA 402 drive's one): its buffered trajectory
+    on a clock under authority."""
 
     def __init__(self, initial_position: np.ndarray):
         self.hold = np.array(initial_position, dtype=float)  # m: where the drive holds without authority
@@ -96,11 +97,11 @@ class SimulatedDrive:
             self.refused = "authority extended after its ramp began: finishing it"
 
     def demand(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(n, 3) reference position m, velocity m/s, acceleration m/s^2 at times (n,) s: the trajectory on the
+        """(n, k) reference position m, velocity m/s, acceleration m/s^2 at times (n,) s: the trajectory on the
         clock; where it was last without authority."""
-        count = len(times)
+        count, axes = len(times), len(self.hold)
         if self.trajectory is None or self.clock.ramp is None:
-            return np.tile(self.hold, (count, 1)), np.zeros((count, 3)), np.zeros((count, 3))
+            return np.tile(self.hold, (count, 1)), np.zeros((count, axes)), np.zeros((count, axes))
         trajectory = self.trajectory
         tau, rate, rate_change, _ = self.clock.ramp.clock(times)
         position, velocity, acceleration, _ = trajectory.kinematics(tau)

@@ -1,0 +1,292 @@
+"""The cia402 backend: one positioner's three CiA 402 drives seen from its driver over CANopen (python-canopen on
+python-can), ROS-free; SI units inside, merging_core.cia402_profile on the bus, times in ns of the common clock.
+The same code drives real drives on SocketCAN (interface socketcan, channel can0) that implement the profile's
+buffered-table position mode; here it runs against merging_sim's emulated drives.
+
+- bring_up: identity (device type), heartbeat producer and consumer times, following error window, rated force,
+  mode (interpolated position, buffered table), PDO mapping (the shared authority RPDOs, TPDOs on SYNC and on
+  change), NMT start, the power state machine to OPERATION ENABLED (a fault reset first).
+- load: the accepted trajectory as one table per drive (SDO download), before its start.
+- step, once per control step: the grant's RPDOs when it changed, SYNC when due, the master heartbeat when due;
+  it returns the drives' answers to the previous SYNC as a DriveReport stamped at that SYNC.
+- what the driver supervises: EMCY, the statusword's fault and following-error bits, each drive's heartbeat, and
+  the authority each drive acknowledged (the ramp its drives keep to when they can no longer be reached).
+"""
+
+from __future__ import annotations
+
+import collections
+import concurrent.futures
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import canopen
+import numpy as np
+
+from merging_core import cia402_profile as profile
+from merging_core.joint_trajectory import JointTrajectory
+from merging_core.movement_authority import AuthorityGrant
+from merging_core.path_stop import StopRamp
+
+STATE_TIMEOUT = 1.0  # s for a drive to reach a power state it was commanded to
+CONNECT_RETRY = 0.5  # s between attempts to reach drives that do not answer yet
+
+
+class Cia402Error(RuntimeError):
+    """A drive that cannot be brought up or loaded; the message names the drive and the value."""
+
+
+@dataclass(frozen=True)
+class DriveReport:
+    """The three drives as sampled at one SYNC (stamp ns): (3,) position demand and actual m, velocity m/s, axis
+    force N, and their statuswords."""
+
+    stamp_ns: int
+    demand: np.ndarray
+    actual: np.ndarray
+    velocity: np.ndarray
+    force: np.ndarray
+    statuswords: tuple[int, ...]
+
+
+class Cia402Master:
+    """One positioner's bus: its three drives (x, y, z) and this driver as NMT master (master_node_id)."""
+
+    def __init__(self, positioner, node_ids, config, heartbeat_timeout: float, path_tolerance: float, now_ns):
+        """positioner: merging_core.system_model.Positioner; config: its Canopen; now_ns: the common clock (ns)."""
+        self.joint_names = positioner.joint_names
+        self.config, self.heartbeat_timeout, self.path_tolerance = config, heartbeat_timeout, path_tolerance
+        self.now_ns: Callable[[], int] = now_ns
+        self.units = [profile.AxisUnits(config.increments_per_metre, axis.f_max) for axis in positioner.axes]
+        self.network = canopen.Network()
+        self.nodes = [canopen.RemoteNode(node_id, str(profile.EDS_FILE)) for node_id in node_ids]
+        self.lock = threading.Lock()
+        self.answers: dict[tuple[int, int], tuple[int, dict]] = {}  # (drive, tpdo) -> (ns received, values)
+        self.heartbeats: dict[int, int] = {}  # drive -> ns of its newest heartbeat
+        self.held: dict[int, float] = {}  # drive -> AUTHORITY_HELD it acknowledged
+        self.emergencies: collections.deque[str] = collections.deque()
+        self.sent_ramps: dict[float, StopRamp] = {}  # ramp start s after the trajectory start -> the ramp granted
+        self.sent: tuple | None = None
+        self.trajectory_start: float | None = None  # s of the loaded trajectory (the driver's epoch)
+        self.sync_ns: int | None = None
+        self.heartbeat_due_ns = 0
+        self.ready = False
+
+    def connect(self, interface: str, channel: str) -> None:
+        for k, node in enumerate(self.nodes):
+            self.network.add_node(node)
+            node.nmt.add_heartbeat_callback(self._heartbeat_callback(k))
+            node.emcy.add_callback(self._emcy_callback(k))
+        self.network.connect(interface=interface, channel=channel)
+
+    def close(self) -> None:
+        self.network.disconnect()
+
+    def _heartbeat_callback(self, k: int):
+        def on_heartbeat(state: int) -> None:
+            self.heartbeats[k] = self.now_ns()
+
+        return on_heartbeat
+
+    def _emcy_callback(self, k: int):
+        def on_emcy(error) -> None:
+            self.emergencies.append(
+                f"{self.joint_names[k]}: drive {self.nodes[k].id} EMCY 0x{error.code:04X} ({error.get_desc() or 'manufacturer'})"
+            )
+
+        return on_emcy
+
+    def bring_up(self, epoch_ns: int, stop: threading.Event) -> None:
+        """Configure and enable the three drives; waits for drives that do not answer yet until stop is set.
+        epoch_ns: the driver's epoch (its times in s count from it). Raises Cia402Error naming the drive."""
+        self.epoch_ns = epoch_ns
+        for k, node in enumerate(self.nodes):
+            while not stop.is_set():
+                try:
+                    device_type = node.sdo[profile.DEVICE_TYPE].raw
+                    break
+                except canopen.SdoCommunicationError:
+                    time.sleep(CONNECT_RETRY)
+            if stop.is_set():
+                return
+            if device_type != profile.DEVICE_TYPE_SERVO:
+                raise Cia402Error(
+                    f"drive {node.id} ({self.joint_names[k]}): device type 0x{device_type:08X} is not a CiA 402 servo "
+                    f"drive (0x{profile.DEVICE_TYPE_SERVO:08X})"
+                )
+            self._configure(k, node)
+        self.network.nmt.state = "OPERATIONAL"
+        for k, node in enumerate(self.nodes):
+            self._enable(k, node)
+        self._control(profile.ENABLE_OPERATION)
+        self.ready = True
+
+    def _configure(self, k: int, node) -> None:
+        config, units = self.config, self.units[k]
+        node.nmt.state = "PRE-OPERATIONAL"
+        heartbeat_ms = round(config.heartbeat_period * 1e3)
+        node.sdo[profile.PRODUCER_HEARTBEAT].raw = heartbeat_ms
+        node.sdo[profile.CONSUMER_HEARTBEAT][1].raw = config.master_node_id << 16 | round(self.heartbeat_timeout * 1e3)
+        node.sdo[profile.FOLLOWING_ERROR_WINDOW].raw = units.increments(self.path_tolerance)
+        node.sdo[profile.RATED_FORCE].raw = round(units.rated_force * 1e3)
+        node.sdo[profile.MODES_OF_OPERATION].raw = profile.INTERPOLATED_POSITION
+        node.sdo[profile.INTERPOLATION_SUBMODE].raw = profile.BUFFERED_TABLE
+        first = self.nodes[0].id
+        node.rpdo.read()
+        for number, layout in enumerate(profile.RPDOS, start=1):
+            self._map(node.rpdo[number], layout, 0x100 + 0x100 * number + first, profile.ON_CHANGE)
+        node.tpdo.read()
+        transmission = (profile.SYNCHRONOUS, profile.SYNCHRONOUS, profile.ON_CHANGE)
+        for number, (layout, kind) in enumerate(zip(profile.TPDOS, transmission, strict=True), start=1):
+            self._map(node.tpdo[number], layout, 0x80 + 0x100 * number + node.id, kind)
+            node.tpdo[number].add_callback(self._answer_callback(k, number))
+
+    @staticmethod
+    def _map(pdo_map, layout, cob_id: int, transmission: int) -> None:
+        pdo_map.clear()
+        for index, bits in layout:
+            pdo_map.add_variable(index, 0, bits)
+        pdo_map.cob_id, pdo_map.trans_type, pdo_map.enabled = cob_id, transmission, True
+        pdo_map.save()
+
+    def _answer_callback(self, k: int, number: int):
+        def on_answer(pdo_map) -> None:
+            values = {variable.index: variable.raw for variable in pdo_map}
+            received = self.now_ns()
+            with self.lock:
+                self.answers[(k, number)] = (received, values)
+                if profile.AUTHORITY_HELD in values:
+                    self.held[k] = float(values[profile.AUTHORITY_HELD])
+
+        return on_answer
+
+    def _enable(self, k: int, node) -> None:
+        """The power state machine to OPERATION ENABLED."""
+        if profile.power_state(node.sdo[profile.STATUSWORD].raw) in ("FAULT", "FAULT REACTION ACTIVE"):
+            node.sdo[profile.CONTROLWORD].raw = 0
+            node.sdo[profile.CONTROLWORD].raw = profile.FAULT_RESET
+        for command, state in (
+            (profile.SHUTDOWN, "READY TO SWITCH ON"),
+            (profile.SWITCH_ON, "SWITCHED ON"),
+            (profile.ENABLE_OPERATION, "OPERATION ENABLED"),
+        ):
+            node.sdo[profile.CONTROLWORD].raw = command
+            deadline = time.monotonic() + STATE_TIMEOUT
+            while (reached := profile.power_state(node.sdo[profile.STATUSWORD].raw)) != state:
+                if time.monotonic() > deadline:
+                    raise Cia402Error(
+                        f"drive {node.id} ({self.joint_names[k]}): in {reached} {STATE_TIMEOUT:.1f} s after "
+                        f"controlword 0x{command:04X}, expected {state}"
+                    )
+                time.sleep(0.01)
+
+    def load(self, trajectory: JointTrajectory) -> None:
+        """Download each axis's table (the three drives at once); raises Cia402Error naming the drive."""
+        start_ns = round(trajectory.start_time * 1e9) + self.epoch_ns
+
+        def download(k: int) -> None:
+            table = profile.encode_table(
+                start_ns,
+                trajectory.times,
+                trajectory.positions[:, k],
+                trajectory.velocities[:, k],
+                trajectory.accelerations[:, k],
+                self.units[k],
+            )
+            try:
+                self.nodes[k].sdo.download(profile.TRAJECTORY_TABLE, 0, table)
+            except (canopen.SdoAbortedError, canopen.SdoCommunicationError) as error:
+                raise Cia402Error(
+                    f"drive {self.nodes[k].id} ({self.joint_names[k]}): table refused: {error}"
+                ) from error
+
+        with concurrent.futures.ThreadPoolExecutor(len(self.nodes)) as pool:
+            list(pool.map(download, range(len(self.nodes))))
+        with self.lock:
+            self.trajectory_start, self.sent, self.held = trajectory.start_time, None, {}
+            self.sent_ramps.clear()
+
+    def _control(self, controlword: int) -> None:
+        rpdo = self.nodes[0].rpdo[1]
+        rpdo[profile.CONTROLWORD].raw = controlword
+        rpdo.transmit()
+
+    def _send_grant(self, grant: AuthorityGrant) -> None:
+        offset = grant.ramp.start - grant.trajectory_start
+        key = (offset, grant.ramp.deceleration, grant.ramp.jerk, grant.stopping)
+        if key == self.sent:
+            return
+        if self.sent is None or grant.stopping != self.sent[3]:
+            self._control(profile.ENABLE_OPERATION | (profile.HALT if grant.stopping else 0))
+        shape, start = self.nodes[0].rpdo[2], self.nodes[0].rpdo[3]
+        shape[profile.AUTHORITY_DECELERATION].raw = grant.ramp.deceleration
+        shape[profile.AUTHORITY_JERK].raw = grant.ramp.jerk
+        shape.transmit()
+        start[profile.AUTHORITY_RAMP_START].raw = offset
+        start.transmit()  # last: the drives apply the grant on it
+        with self.lock:
+            self.sent_ramps[offset] = StopRamp(grant.ramp.start, *shape_values(shape))
+        self.sent = key
+
+    def step(self, grant: AuthorityGrant | None) -> DriveReport | None:
+        """One control step: the answers to the previous SYNC, then the grant (if any, and changed), SYNC and the
+        master heartbeat when due."""
+        now_ns = self.now_ns()
+        report = self._report()
+        if grant is not None and self.ready:
+            self._send_grant(grant)
+        if self.sync_ns is None or now_ns - self.sync_ns >= round(self.config.sync_period * 1e9) * 0.9:
+            self.sync_ns = now_ns
+            self.network.sync.transmit()
+        if now_ns >= self.heartbeat_due_ns:
+            self.network.send_message(0x700 + self.config.master_node_id, bytes([0x05]))  # operational
+            self.heartbeat_due_ns = now_ns + round(self.config.heartbeat_period * 1e9)
+        return report
+
+    def _report(self) -> DriveReport | None:
+        sync_ns = self.sync_ns
+        if sync_ns is None:
+            return None
+        with self.lock:
+            answers = [self.answers.get((k, number)) for k in range(len(self.nodes)) for number in (1, 2)]
+        if any(answer is None or answer[0] < sync_ns for answer in answers):
+            return None
+        positions, states = answers[0::2], answers[1::2]
+        units = self.units
+        return DriveReport(
+            sync_ns,
+            np.array([u.metres(p[1][profile.POSITION_DEMAND]) for u, p in zip(units, positions, strict=True)]),
+            np.array([u.metres(p[1][profile.POSITION_ACTUAL]) for u, p in zip(units, positions, strict=True)]),
+            np.array([u.metres(s[1][profile.VELOCITY_ACTUAL]) for u, s in zip(units, states, strict=True)]),
+            np.array([u.force(s[1][profile.FORCE_ACTUAL]) for u, s in zip(units, states, strict=True)]),
+            tuple(int(s[1][profile.STATUSWORD]) for s in states),
+        )
+
+    def drive_fault(self, report: DriveReport | None) -> str | None:
+        """An emergency heard, or a drive whose statusword reports a fault or a following error; None if none."""
+        if self.emergencies:
+            return self.emergencies.popleft()
+        if report is None:
+            return None
+        for k, word in enumerate(report.statuswords):
+            state = profile.power_state(word)
+            if state != "OPERATION ENABLED" or word & profile.FOLLOWING_ERROR_BIT:
+                what = "following error" if word & profile.FOLLOWING_ERROR_BIT else state
+                return f"{self.joint_names[k]}: drive {self.nodes[k].id} reports {what} (statusword 0x{word:04X})"
+        return None
+
+    def held_ramp(self) -> StopRamp | None:
+        """The earliest authority ramp the three drives acknowledged holding (None before any)."""
+        with self.lock:
+            held = [self.held.get(k, math.nan) for k in range(len(self.nodes))]
+            ramps = [self.sent_ramps.get(offset) for offset in held if not math.isnan(offset)]
+        ramps = [ramp for ramp in ramps if ramp is not None]
+        return min(ramps, key=lambda ramp: ramp.standstill, default=None)
+
+
+def shape_values(shape) -> tuple[float, float]:
+    """(deceleration 1/s, jerk 1/s^2) as the drives receive them (REAL32)."""
+    return float(shape[profile.AUTHORITY_DECELERATION].raw), float(shape[profile.AUTHORITY_JERK].raw)
