@@ -22,6 +22,7 @@ setup(
     entry_points={
         "console_scripts": [
             "part_sim_node = merging_sim.part_sim_node:main",
+            "merging-can-bus = merging_sim.can_bus_host:main",
         ],
     },
 )

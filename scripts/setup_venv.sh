@@ -14,7 +14,8 @@ fi
 # The wheels' CMake exports carry the wheel build machine's Python paths; point them at this venv.
 include_dir=$("$venv/bin/python" -c "import sysconfig; print(sysconfig.get_paths()['include'])")
 site_packages=$("$venv/bin/python" -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")
-grep -rlZ --include='*.cmake' '/opt/python/cp311-cp311' "$venv/share" 2>/dev/null |
+# (nothing left to patch when the venv was set up before: grep then finds no file)
+{ grep -rlZ --include='*.cmake' '/opt/python/cp311-cp311' "$venv/share" 2>/dev/null || true; } |
   xargs -0 -r sed -i \
     -e "s#/opt/python/cp311-cp311/include/python3.11#$include_dir#g" \
     -e "s#/opt/python/cp311-cp311/lib/python3.11/site-packages#$site_packages#g"

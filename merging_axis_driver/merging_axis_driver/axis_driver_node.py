@@ -2,12 +2,15 @@
 /positioner_<i>/joint_trajectory with joint_trajectory_controller semantics, forwards it to the drives, grants them
 movement authority over it every loop step (merging_core.movement_authority), supervises what they report and the
 peer drivers, and publishes joint_states, controller_state and its status. The drives execute; the driver never
-moves an axis by itself, so a stall of this process shorter than the heartbeat timeout changes nothing in the motion."""
+moves an axis by itself, so a stall of this process shorter than the heartbeat timeout changes nothing in the motion.
+Backends: sim, the simulated drives over ROS topics (drive/trajectory, drive/command, drive/state); cia402, CiA 402
+drives over CANopen (merging_axis_driver.cia402_master), with drive/command still published as its heartbeat."""
 
 from __future__ import annotations
 
 import collections
 import threading
+import time
 
 import numpy as np
 from rclpy.node import Node
@@ -42,16 +45,22 @@ from merging_ros.topics import (
 )
 from merging_ros.trajectory_messages import accept_message, authority_grant, drive_command, stop_command
 
+from .cia402_master import Cia402Error, Cia402Master, DriveReport
 from .supervision import SupervisionLimits, detect_fault
 
 DRIVE_FEED = "drive feed"  # the watched signal of this driver's own drives
 CONNECTION_CHECK = 0.1  # s between looks, at start-up, for the drives' node on the command topics
+BACKENDS = ("sim", "cia402")
+REACHABLE = 0.1  # s: cia402 drives whose reports are older than this cannot be told to stop
 
 PARAMETERS = (
     NodeParameter("positioner", "positioner_1", "the positioner this driver drives (its namespace is <cell>/<it>)"),
     NodeParameter("system_file", str(default_model_path()), "the cell's system YAML (limits, supervision)"),
     NodeParameter("loop_rate", 50.0, "Hz of the supervision loop and of the movement-authority grants"),
     NodeParameter("realtime_priority", 0, "SCHED_FIFO priority of the loop, 0 = normal scheduling"),
+    NodeParameter("backend", "sim", "how the drives are reached: sim (ROS topics) or cia402 (CANopen)"),
+    NodeParameter("can_interface", "", "cia402: the python-can interface ('' = the system file's, e.g. socketcan)"),
+    NodeParameter("can_channel", "", "cia402: this positioner's CAN channel ('' = the system file's, e.g. can0)"),
 )
 
 
@@ -102,7 +111,13 @@ class AxisDriverNode(Node):
         # as available only then, so no trajectory is published that its drives could miss.
         self.trajectory_subscription = None
         self.connection_timer = self.create_timer(CONNECTION_CHECK, self._connect_when_drives_listen)
-        self.create_subscription(JointTrajectoryControllerState, DRIVE_STATE_TOPIC, self._on_drive_state, STATE_QOS)
+        if parameters.backend not in BACKENDS:
+            raise ValueError(f"backend {parameters.backend!r}: expected one of {list(BACKENDS)}")
+        self.master = None
+        if parameters.backend == "cia402":
+            self._start_master(model, index, parameters)
+        else:
+            self.create_subscription(JointTrajectoryControllerState, DRIVE_STATE_TOPIC, self._on_drive_state, STATE_QOS)
         self.create_subscription(PathStopMsg, path_stop_topic, self._on_path_stop, 10)
         for peer, positioner in zip(names, model.positioners, strict=True):
             if peer != self.positioner:
@@ -122,11 +137,40 @@ class AxisDriverNode(Node):
         self.loop.start()
         self.get_logger().info(f"ready: {self.positioner} at {1.0 / self.period:.0f} Hz")
 
+    def _start_master(self, model, index: int, parameters) -> None:
+        """cia402: join this positioner's bus and bring its drives up in the background."""
+        config = model.canopen
+        self.master = Cia402Master(
+            model.positioners[index],
+            config.node_ids[index],
+            config,
+            self.limits.heartbeat_timeout,
+            self.limits.path_tolerance,
+            lambda: self.get_clock().now().nanoseconds,
+        )
+        self.master.connect(
+            parameters.can_interface or config.interface, parameters.can_channel or config.channels[index]
+        )
+        self.closing = threading.Event()
+        threading.Thread(target=self._bring_up, daemon=True).start()
+
+    def _bring_up(self) -> None:
+        try:
+            self.master.bring_up(self.epoch_ns, self.closing)
+        except Cia402Error as error:
+            self.get_logger().error(f"drives not brought up: {error}")
+            self.status = (DriverStatus.IDLE, f"drives not brought up: {error}")
+            return
+        self.get_logger().info(f"drives {[node.id for node in self.master.nodes]} operation enabled")
+
     def _drives_listen(self) -> bool:
         """True once the drives report and the node that reports for them subscribes to this driver's
-        drive/trajectory and drive/command (discovery here takes seconds, and may complete topic by topic)."""
+        drive/trajectory and drive/command (discovery here takes seconds, and may complete topic by topic); cia402:
+        once they are enabled and answer SYNC."""
         if self.drive_state is None:
             return False
+        if self.master is not None:
+            return self.master.ready
         drives = {
             (i.node_name, i.node_namespace)
             for i in self.get_publishers_info_by_topic(self.resolve_topic_name(DRIVE_STATE_TOPIC))
@@ -168,6 +212,20 @@ class AxisDriverNode(Node):
         msg.speed_scaling_factor = self.speed_scaling
         self.controller_state_publisher.publish(msg)
 
+    def _on_drive_report(self, report: DriveReport) -> None:
+        """cia402: the drives' answers to a SYNC as the drives' report (what drive/state carries with the sim)."""
+        state = JointTrajectoryControllerState(joint_names=self.joint_names, speed_scaling_factor=1.0)
+        state.header.stamp = time_msg(report.stamp_ns)
+        demand = (report.demand, report.demand_velocity, report.demand_acceleration)
+        for point in (state.reference, state.output):
+            point.positions, point.velocities, point.accelerations = (x.tolist() for x in demand)
+        feedback = state.feedback
+        feedback.positions, feedback.velocities = report.actual.tolist(), report.velocity.tolist()
+        feedback.effort = report.force.tolist()
+        state.error.positions = (report.demand - report.actual).tolist()
+        state.error.velocities = (report.demand_velocity - report.velocity).tolist()
+        self._on_drive_state(state)
+
     def _peer_command_callback(self, peer: str):
         def on_peer_command(msg: DriveCommand) -> None:
             self.peer_commands[peer] = (seconds(msg.header.stamp, self.epoch_ns), msg)  # read only when it falls silent
@@ -197,7 +255,14 @@ class AxisDriverNode(Node):
     def _on_trajectory(self, msg: JointTrajectoryMsg) -> None:
         try:
             trajectory = self._accept(msg, self.joint_names, self.stroke, self._measured())
-        except RejectedTrajectoryError as error:
+            if self.master is not None:
+                loading = time.perf_counter()
+                self.master.load(trajectory)
+                self.get_logger().info(
+                    f"tables of {len(trajectory.times)} points loaded in {(time.perf_counter() - loading) * 1e3:.0f} ms, "
+                    f"{trajectory.start_time - self._now():.3f} s before the start"
+                )
+        except (RejectedTrajectoryError, Cia402Error) as error:
             self.get_logger().error(f"trajectory rejected: {error}")
             self.status = (self.status[0], f"trajectory rejected: {error}")
             return
@@ -206,7 +271,8 @@ class AxisDriverNode(Node):
         forwarded.header.stamp = time_msg(round(trajectory.start_time * 1e9) + self.epoch_ns)
         with self.lock:
             self.clock, self.authority, self.trajectory = StoppingClock(), None, trajectory
-            self.drive_trajectory_publisher.publish(forwarded)
+            if self.master is None:
+                self.drive_trajectory_publisher.publish(forwarded)
             self.status = (DriverStatus.FOLLOWING, f"trajectory of {trajectory.times[-1]:.3f} s accepted")
 
     def _stop_sampler(self, trajectory):
@@ -275,18 +341,23 @@ class AxisDriverNode(Node):
         now = (clock_now.nanoseconds - self.epoch_ns) * 1e-9
         self.watchdog_clock.tick(now)
         self._follow_stops(now, clock_now)
-        trajectory = self.trajectory
+        trajectory, grant = self.trajectory, None
         if trajectory is not None:
             if self.clock.command is None:
                 self._extend_authority(clock_now.nanoseconds)
+            grant = self._grant()
             self.drive_command_publisher.publish(
-                drive_command(self._grant(), self.command_sequence, clock_now.nanoseconds, self.epoch_ns)
+                drive_command(grant, self.command_sequence, clock_now.nanoseconds, self.epoch_ns)
             )
         else:
             idle = DriveCommand(sequence=self.command_sequence)  # no trajectory: a heartbeat that grants nothing
             idle.header.stamp = clock_now.to_msg()
             self.drive_command_publisher.publish(idle)
         self.command_sequence += 1
+        if self.master is not None:
+            report = self.master.step(grant)
+            if report is not None:
+                self._on_drive_report(report)
         self._supervise(now, clock_now)
         if self.trajectory is not None:
             self.speed_scaling = self.clock.state(now)[1]
@@ -310,6 +381,8 @@ class AxisDriverNode(Node):
         if lost is not None:
             self._announce_stop(now, *lost)  # stop where the lost driver's drives stop
             return
+        if self.master is not None and self._supervise_bus(now, clock_now, feed_silence):
+            return
         sampled = seconds(state.header.stamp, self.epoch_ns)
         reason = detect_fault(
             self.limits,
@@ -322,6 +395,39 @@ class AxisDriverNode(Node):
         )
         if reason is not None:
             self._request_stop(now, clock_now, reason)
+
+    def _supervise_bus(self, now: float, clock_now, feed_silence: float) -> bool:
+        """cia402: a drive's emergency, fault or following-error bit, or its heartbeat missing, stops the cell; drives
+        that cannot be reached (no report for REACHABLE) stop on the authority they acknowledged, which the driver
+        announces. True when a stop was started."""
+        reason = self.master.drive_fault()
+        heartbeats = {
+            f"drive {node.id}": self.watchdog_clock.silence(f"drive {node.id}", (heard - self.epoch_ns) * 1e-9, now)
+            for node, heard in zip(self.master.nodes, self.master.heartbeat_times(), strict=True)
+        }
+        missing = {name: silence for name, silence in heartbeats.items() if silence > self.limits.heartbeat_timeout}
+        unreachable = feed_silence > REACHABLE and (missing or feed_silence > self.limits.heartbeat_timeout)
+        if unreachable:
+            held = self.master.held_ramp()
+            why = ", ".join(f"heartbeat of {name} missing for {s * 1e3:.0f} ms" for name, s in missing.items())
+            reason = (
+                f"drives of {self.positioner} unreachable: no report for {feed_silence * 1e3:.0f} ms"
+                + (f", {why}" if why else "")
+                + f" (timeout {self.limits.heartbeat_timeout * 1e3:.0f} ms)"
+            )
+            if held is not None:
+                self._announce_stop(now, held, reason + ": they stop on the authority they acknowledged")
+                return True
+        elif missing and reason is None:
+            name, silence = max(missing.items(), key=lambda item: item[1])
+            reason = (
+                f"heartbeat of {name} ({self.positioner}) missing for {silence * 1e3:.0f} ms "
+                f"(timeout {self.limits.heartbeat_timeout * 1e3:.0f} ms)"
+            )
+        if reason is None:
+            return False
+        self._request_stop(now, clock_now, reason)
+        return True
 
     def _lost_peer(self, peer_silence: dict[str, float], trajectory, now: float) -> tuple[StopRamp, str] | None:
         """A peer driver whose drives are about to finish their authority over this trajectory, and why: its
@@ -387,6 +493,9 @@ class AxisDriverNode(Node):
 
     def destroy_node(self):
         self.loop.stop()
+        if self.master is not None:
+            self.closing.set()
+            self.master.close()
         return super().destroy_node()
 
 

@@ -41,11 +41,13 @@ class Cia402Error(RuntimeError):
 
 @dataclass(frozen=True)
 class DriveReport:
-    """The three drives as sampled at one SYNC (stamp ns): (3,) position demand and actual m, velocity m/s, axis
-    force N, and their statuswords."""
+    """The three drives as sampled at one SYNC (stamp ns): (3,) demand position m, velocity m/s, acceleration
+    m/s^2, actual position m and velocity m/s, axis force N, and their statuswords."""
 
     stamp_ns: int
     demand: np.ndarray
+    demand_velocity: np.ndarray
+    demand_acceleration: np.ndarray
     actual: np.ndarray
     velocity: np.ndarray
     force: np.ndarray
@@ -72,7 +74,9 @@ class Cia402Master:
         self.sent: tuple | None = None
         self.trajectory_start: float | None = None  # s of the loaded trajectory (the driver's epoch)
         self.sync_ns: int | None = None
+        self.latest_report: DriveReport | None = None
         self.heartbeat_due_ns = 0
+        self.ready_ns = 0  # when the drives were enabled
         self.ready = False
 
     def connect(self, interface: str, channel: str) -> None:
@@ -122,7 +126,7 @@ class Cia402Master:
         for k, node in enumerate(self.nodes):
             self._enable(k, node)
         self._control(profile.ENABLE_OPERATION)
-        self.ready = True
+        self.ready_ns, self.ready = self.now_ns(), True
 
     def _configure(self, k: int, node) -> None:
         config, units = self.config, self.units[k]
@@ -139,8 +143,7 @@ class Cia402Master:
         for number, layout in enumerate(profile.RPDOS, start=1):
             self._map(node.rpdo[number], layout, 0x100 + 0x100 * number + first, profile.ON_CHANGE)
         node.tpdo.read()
-        transmission = (profile.SYNCHRONOUS, profile.SYNCHRONOUS, profile.ON_CHANGE)
-        for number, (layout, kind) in enumerate(zip(profile.TPDOS, transmission, strict=True), start=1):
+        for number, (layout, kind) in enumerate(zip(profile.TPDOS, profile.TPDO_TRANSMISSION, strict=True), start=1):
             self._map(node.tpdo[number], layout, 0x80 + 0x100 * number + node.id, kind)
             node.tpdo[number].add_callback(self._answer_callback(k, number))
 
@@ -197,7 +200,10 @@ class Cia402Master:
                 self.units[k],
             )
             try:
-                self.nodes[k].sdo.download(profile.TRAJECTORY_TABLE, 0, table)
+                with self.nodes[k].sdo.open(
+                    profile.TRAJECTORY_TABLE, 0, "wb", size=len(table), block_transfer=True, request_crc_support=False
+                ) as stream:
+                    stream.write(table)
             except (canopen.SdoAbortedError, canopen.SdoCommunicationError) as error:
                 raise Cia402Error(
                     f"drive {self.nodes[k].id} ({self.joint_names[k]}): table refused: {error}"
@@ -247,28 +253,44 @@ class Cia402Master:
         return report
 
     def _report(self) -> DriveReport | None:
+        """The answers to the newest SYNC, once, when every drive has sent them."""
         sync_ns = self.sync_ns
-        if sync_ns is None:
+        if sync_ns is None or (self.latest_report is not None and self.latest_report.stamp_ns == sync_ns):
             return None
+        synchronous = [n for n, kind in enumerate(profile.TPDO_TRANSMISSION, start=1) if kind == profile.SYNCHRONOUS]
+        values = []
         with self.lock:
-            answers = [self.answers.get((k, number)) for k in range(len(self.nodes)) for number in (1, 2)]
-        if any(answer is None or answer[0] < sync_ns for answer in answers):
-            return None
-        positions, states = answers[0::2], answers[1::2]
-        units = self.units
-        return DriveReport(
-            sync_ns,
-            np.array([u.metres(p[1][profile.POSITION_DEMAND]) for u, p in zip(units, positions, strict=True)]),
-            np.array([u.metres(p[1][profile.POSITION_ACTUAL]) for u, p in zip(units, positions, strict=True)]),
-            np.array([u.metres(s[1][profile.VELOCITY_ACTUAL]) for u, s in zip(units, states, strict=True)]),
-            np.array([u.force(s[1][profile.FORCE_ACTUAL]) for u, s in zip(units, states, strict=True)]),
-            tuple(int(s[1][profile.STATUSWORD]) for s in states),
-        )
+            for k in range(len(self.nodes)):
+                answers = [self.answers.get((k, number)) for number in synchronous]
+                if any(answer is None or answer[0] < sync_ns for answer in answers):
+                    return None
+                values.append({index: value for answer in answers for index, value in answer[1].items()})
 
-    def drive_fault(self, report: DriveReport | None) -> str | None:
-        """An emergency heard, or a drive whose statusword reports a fault or a following error; None if none."""
+        def metres(index: int) -> np.ndarray:
+            return np.array([u.metres(v[index]) for u, v in zip(self.units, values, strict=True)])
+
+        self.latest_report = DriveReport(
+            sync_ns,
+            metres(profile.POSITION_DEMAND),
+            metres(profile.VELOCITY_DEMAND),
+            metres(profile.ACCELERATION_DEMAND),
+            metres(profile.POSITION_ACTUAL),
+            metres(profile.VELOCITY_ACTUAL),
+            np.array([u.force(v[profile.FORCE_ACTUAL]) for u, v in zip(self.units, values, strict=True)]),
+            tuple(int(v[profile.STATUSWORD]) for v in values),
+        )
+        return self.latest_report
+
+    def heartbeat_times(self) -> list[int]:
+        """ns of each drive's newest heartbeat (of the bring-up for one never heard)."""
+        return [self.heartbeats.get(k, self.ready_ns) for k in range(len(self.nodes))]
+
+    def drive_fault(self) -> str | None:
+        """An emergency heard, or a drive whose newest report's statusword shows a fault or a following error; None
+        if none."""
         if self.emergencies:
             return self.emergencies.popleft()
+        report = self.latest_report
         if report is None:
             return None
         for k, word in enumerate(report.statuswords):

@@ -25,12 +25,13 @@ from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import MergeRequest
 from merging_interfaces.srv import PlanMerge
 from merging_ros.conversions import pose_to_msg, seconds
+from merging_sim.sim_faults import CANOPEN_FAULTS
 
 from .bag_recover import recover
 from .injection import PROCESS_FAULTS, Injection, drive_faults, parse_injection
 from .injection import __doc__ as injection_doc
 from .merge_client import MergeClient, progress_line
-from .processes import System
+from .processes import BACKENDS, System
 from .report import write_report
 
 MISALIGNMENT_MM = (20.0, -15.0, 10.0)
@@ -72,6 +73,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--profile", default=MergeRequest.PROFILE_TIME_OPTIMAL, choices=["quintic", "time_optimal"])
     parser.add_argument("--bags", default="bags", type=Path, help="folder for the recorded bags")
     parser.add_argument("--inject", action="append", default=[], metavar="FAULT", help=injection_doc)
+    parser.add_argument(
+        "--backend",
+        default="sim",
+        choices=BACKENDS,
+        help="how the drivers reach the drives: sim (ROS topics) or cia402 (CANopen on emulated buses)",
+    )
     return parser
 
 
@@ -139,12 +146,18 @@ def main(argv: list[str] | None = None) -> int:
     log_dir = args.bags.resolve() / f"{run}_logs"
     process_names = ["recorder", "part_sim", "planner"] + [f"driver_{p.name}" for p in model.positioners]
     try:
-        injections = [parse_injection(text, model.joint_names, process_names) for text in args.inject]
+        positioners = [p.name for p in model.positioners]
+        injections = [parse_injection(text, model.joint_names, process_names, positioners) for text in args.inject]
+        canopen_only = [i for i in injections if i.kind in CANOPEN_FAULTS and args.backend != "cia402"]
+        if canopen_only:
+            raise ValueError(f"--inject {canopen_only[0].kind}:{canopen_only[0].target} needs --backend cia402")
     except ValueError as error:
         print(f"merging-demo: {error}", file=sys.stderr)
         return 2
     log_dir.mkdir(parents=True)
-    system = System(model, args.config, initial, args.bags.resolve(), run, log_dir, drive_faults(injections))
+    system = System(
+        model, args.config, initial, args.bags.resolve(), run, log_dir, drive_faults(injections), args.backend
+    )
     print(
         f"merging demo: part at {MISALIGNMENT_MM} mm, XYZ {MISALIGNMENT_DEG} deg from the nominal pose; "
         f"ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}"
@@ -173,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
         recover(system.bag_directory)
         print("recorder was killed: bag recovered with merging-bag-recover")
     report = write_report(system.bag_directory, args.config)
-    print(f"bag:    {system.bag_directory}")
+    print(f"bag:    {system.bag_directory}" + (" (CAN logs in can/)" if args.backend == "cia402" else ""))
     print(f"report: {report}")
     return outcome
 

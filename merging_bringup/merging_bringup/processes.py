@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,6 +12,9 @@ from pathlib import Path
 from merging_core.pose import Pose
 from merging_core.system_model import SystemModel
 from merging_ros.process_signals import prepare_node_process
+from merging_sim.can_bus_host import LOOPBACK, remote_channel
+
+BACKENDS = ("sim", "cia402")
 
 
 def cpu_partition() -> tuple[set[int], set[int]]:
@@ -67,6 +71,17 @@ def _list(values) -> str:
     return "[" + ", ".join(repr(float(v)) for v in values) + "]"
 
 
+def free_ports(count: int) -> list[int]:
+    """count TCP ports on the loopback interface that are free now."""
+    sockets = [socket.socket() for _ in range(count)]
+    for s in sockets:
+        s.bind((LOOPBACK, 0))
+    ports = [s.getsockname()[1] for s in sockets]
+    for s in sockets:
+        s.close()
+    return ports
+
+
 @dataclass
 class System:
     """Every node of the cell, one process each: recorder first, planner last; stopped in reverse order."""
@@ -78,11 +93,14 @@ class System:
     run_name: str
     log_dir: Path
     drive_faults: list[str] = field(default_factory=list)  # simulated drive faults (see injection.drive_faults)
+    backend: str = "sim"  # how the drivers reach the drives: sim (ROS topics) or cia402 (CANopen, emulated buses)
     namespace: str = "/"  # the cell's namespace: every node and topic under it, by remapping alone
     nodes: list[NodeProcess] = field(default_factory=list)
     caller_cpus: set[int] = field(default_factory=set)  # the calling process's CPUs before start()
 
     def __post_init__(self):
+        if self.backend not in BACKENDS:
+            raise ValueError(f"backend {self.backend!r}: expected one of {list(BACKENDS)}")
         control_cpus, self.other_cpus = cpu_partition()
         other_cpus = self.other_cpus
         cell = self.namespace.rstrip("/")
@@ -91,6 +109,13 @@ class System:
         sim = ["-p", f"initial_pose:={_list([*self.initial.position, *self.initial.quaternion])}"]
         if self.drive_faults:
             sim += ["-p", "faults:=[" + ", ".join(repr(fault) for fault in self.drive_faults) + "]"]
+        names = [positioner.name for positioner in self.model.positioners]
+        channels = {}
+        if self.backend == "cia402":
+            ports = free_ports(len(names))
+            channels = {name: remote_channel(port) for name, port in zip(names, ports, strict=True)}
+            sim += ["-p", "backend:=cia402", "-p", "can_interface:=remote"]
+            sim += ["-p", "can_channels:=[" + ", ".join(repr(c) for c in channels.values()) + "]"]
         self.nodes.append(
             NodeProcess(
                 "recorder",
@@ -108,6 +133,10 @@ class System:
                 "merging_bringup",
             )
         )
+        if channels:
+            bus_host = ["merging-can-bus", "--names", *names, "--ports", *(str(p) for p in ports)]
+            bus_host += ["--log-dir", str(self.bag_directory / "can")]
+            self.nodes.append(NodeProcess("can_bus", bus_host, self.log_dir, other_cpus, "merging_sim"))
         self.nodes.append(
             NodeProcess(
                 "part_sim",
@@ -120,6 +149,9 @@ class System:
         for positioner in self.model.positioners:
             arguments = ["-r", f"__ns:={cell}/{positioner.name}", "-p", f"positioner:={positioner.name}"]
             arguments += ["-p", "realtime_priority:=30"]
+            if channels:
+                arguments += ["-p", "backend:=cia402", "-p", "can_interface:=remote"]
+                arguments += ["-p", f"can_channel:={channels[positioner.name]}"]
             self.nodes.append(
                 NodeProcess(
                     f"driver_{positioner.name}",

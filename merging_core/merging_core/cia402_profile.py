@@ -34,12 +34,13 @@ AUTHORITY_RAMP_START = 0x2001  # REAL64, s after the trajectory's start
 AUTHORITY_DECELERATION = 0x2002  # REAL32, 1/s: the ramp's peak |d kappa / dt|
 AUTHORITY_JERK = 0x2003  # REAL32, 1/s^2: the ramp's peak |d^2 kappa / dt^2|
 AUTHORITY_HELD = 0x2004  # REAL64, s after the trajectory's start: the ramp start the drive holds (NaN: none)
+ACCELERATION_DEMAND = 0x2005  # INTEGER32, increments/s^2
 ERROR_CODE = 0x603F
 CONTROLWORD, STATUSWORD = 0x6040, 0x6041
 MODES_OF_OPERATION, MODES_DISPLAY = 0x6060, 0x6061
 POSITION_DEMAND, POSITION_ACTUAL = 0x6062, 0x6064  # INTEGER32, increments
 FOLLOWING_ERROR_WINDOW = 0x6065  # UNSIGNED32, increments
-VELOCITY_ACTUAL = 0x606C  # INTEGER32, increments/s
+VELOCITY_DEMAND, VELOCITY_ACTUAL = 0x606B, 0x606C  # INTEGER32, increments/s
 RATED_FORCE = 0x6076  # UNSIGNED32, mN (the motor rated torque of a linear axis)
 FORCE_ACTUAL = 0x6077  # INTEGER16, per mille of RATED_FORCE (torque actual value)
 INTERPOLATION_SUBMODE = 0x60C0
@@ -47,6 +48,8 @@ FOLLOWING_ERROR_ACTUAL = 0x60F4
 
 INTERPOLATED_POSITION = 7
 BUFFERED_TABLE = -1
+
+SYNCHRONOUS, ON_CHANGE = 1, 255  # transmission types
 
 # PDO layouts (object, bits): what the master maps and the drives transmit or receive. The RPDOs carry the COB-IDs
 # of the positioner's first drive and are received by all three (one authority per positioner).
@@ -57,8 +60,9 @@ RPDOS = (RPDO_CONTROL, RPDO_RAMP_SHAPE, RPDO_RAMP_START)  # RPDO 1..3, COB-ID 0x
 TPDO_POSITIONS = ((POSITION_DEMAND, 32), (POSITION_ACTUAL, 32))  # on every SYNC
 TPDO_STATE = ((STATUSWORD, 16), (FORCE_ACTUAL, 16), (VELOCITY_ACTUAL, 32))  # on every SYNC
 TPDO_AUTHORITY = ((AUTHORITY_HELD, 64),)  # on change
-TPDOS = (TPDO_POSITIONS, TPDO_STATE, TPDO_AUTHORITY)  # TPDO 1..3, COB-ID 0x180/0x280/0x380 + node id
-SYNCHRONOUS, ON_CHANGE = 1, 255  # transmission types
+TPDO_DEMAND_RATES = ((VELOCITY_DEMAND, 32), (ACCELERATION_DEMAND, 32))  # on every SYNC
+TPDOS = (TPDO_POSITIONS, TPDO_STATE, TPDO_AUTHORITY, TPDO_DEMAND_RATES)  # TPDO 1..4, COB-ID 0x180..0x480 + node id
+TPDO_TRANSMISSION = (SYNCHRONOUS, SYNCHRONOUS, ON_CHANGE, SYNCHRONOUS)
 
 # controlword commands and bits
 SHUTDOWN, SWITCH_ON, ENABLE_OPERATION, DISABLE_VOLTAGE, QUICK_STOP = 0x06, 0x07, 0x0F, 0x00, 0x02

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import canopen
 import numpy as np
-from canopen.sdo import SdoAbortedError
+from canopen.sdo import SdoAbortedError, SdoServer
 
 from merging_core import cia402_profile as profile
 from merging_core.joint_trajectory import AxisState, JointTrajectory
@@ -32,6 +32,58 @@ from .simulated_cell import CellSample, SimulatedCell
 
 SDO_ABORT_LENGTH = 0x06070010  # data type does not match, length of service parameter does not match
 SDO_ABORT_STATE = 0x08000022  # data cannot be transferred because of the present device state
+SDO_ABORT_COMMAND = 0x05040001  # client/server command specifier not valid or unknown
+BLOCK_SIZE = 127  # segments per block of an SDO block download
+
+
+class BlockSdoServer(SdoServer):
+    """canopen's SDO server with block download (CiA 301 7.2.4.3.10, without CRC): a table of a few kB arrives as
+    blocks of BLOCK_SIZE segments with one acknowledgement each, instead of one round trip per 7 bytes."""
+
+    def __init__(self, node):
+        super().__init__(0x600 + node.id, 0x580 + node.id, node)
+        self._block: bytearray | None = None  # data of the block download in progress
+        self._sequence = 0
+        self._last_segment = False
+
+    def on_request(self, can_id: int, data, timestamp: float) -> None:
+        command = data[0]
+        if self._block is not None and not self._last_segment:
+            self._block_segment(data)
+        elif command & 0xE0 == 0xC0:  # block download: initiate, or end
+            self._block_download(data)
+        else:
+            super().on_request(can_id, data, timestamp)
+
+    def _block_download(self, data) -> None:
+        command, index, subindex = struct.unpack_from("<BHB", data)
+        if command & 0x01 == 0:  # initiate (client subcommand 0)
+            self._index, self._subindex = index, subindex
+            self._block, self._sequence, self._last_segment = bytearray(), 0, False
+            self.send_response(struct.pack("<BHBB3x", 0xA0, index, subindex, BLOCK_SIZE))
+            return
+        if self._block is None:
+            self.abort(SDO_ABORT_COMMAND)
+            return
+        unused = (command >> 2) & 0x07
+        payload = bytes(self._block[: len(self._block) - unused])
+        self._block = None
+        try:
+            self._node.set_data(self._index, self._subindex, payload, check_writable=True)
+        except SdoAbortedError as error:
+            self.abort(error.code)
+            return
+        self.send_response(struct.pack("<B7x", 0xA1))
+
+    def _block_segment(self, data) -> None:
+        sequence = data[0] & 0x7F
+        if sequence == self._sequence + 1:
+            self._sequence = sequence
+            self._block.extend(data[1:8])
+            self._last_segment = bool(data[0] & 0x80)
+        if self._last_segment or sequence >= BLOCK_SIZE:
+            self.send_response(struct.pack("<BBB5x", 0xA2, self._sequence, BLOCK_SIZE))
+            self._sequence = 0
 
 
 @dataclass(frozen=True)
@@ -44,6 +96,19 @@ class TableDownload:
     positions: np.ndarray
     velocities: np.ndarray
     accelerations: np.ndarray
+
+
+@dataclass(frozen=True)
+class DriveSample:
+    """One axis at a step: demand position m, velocity m/s, acceleration m/s^2; actual position m, velocity m/s;
+    the axis force N."""
+
+    demand_position: float
+    demand_velocity: float
+    demand_acceleration: float
+    position: float
+    velocity: float
+    force: float
 
 
 class LoopTask:
@@ -98,13 +163,15 @@ class EmulatedDrive:
 
     def __init__(self, node_id: int, axis: int, units: profile.AxisUnits, events: collections.deque, lock):
         self.node = canopen.LocalNode(node_id, str(profile.EDS_FILE))
+        self.node.sdo = BlockSdoServer(self.node)
         self.axis, self.units, self.events, self.lock = axis, units, events, lock
         self.state = "SWITCH ON DISABLED"
         self.controlword = 0
         self.following_error = False
         self.held = profile.NO_AUTHORITY  # AUTHORITY_HELD: the ramp start (s after the trajectory start) it holds
         self.trajectory_start_ns: int | None = None
-        self.sample = (0.0, 0.0, 0.0, 0.0)  # demand m, actual m, velocity m/s, axis force N at the latest step
+        # at the latest step: demand m, m/s, m/s^2; actual m, m/s; axis force N
+        self.sample = DriveSample(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         self.heartbeat_lost = False
         self.pdo_ready = False
         self.node.add_write_callback(self._on_write)
@@ -135,19 +202,24 @@ class EmulatedDrive:
                 self.held = profile.NO_AUTHORITY
                 self.events.append((self.axis, TableDownload(start_ns, times, positions, velocities, accelerations)))
 
-    def _on_read(self, index: int, subindex: int, od):
-        demand, actual, velocity, force = self.sample
-        values = {
+    def values(self) -> dict[int, int | float]:
+        """The drive's process values as its objects hold them (drive units)."""
+        sample, units = self.sample, self.units
+        return {
             profile.STATUSWORD: profile.statusword(self.state, self.following_error),
             profile.MODES_DISPLAY: profile.INTERPOLATED_POSITION if self._mode_ready() else 0,
-            profile.POSITION_DEMAND: self.units.increments(demand),
-            profile.POSITION_ACTUAL: self.units.increments(actual),
-            profile.VELOCITY_ACTUAL: self.units.increments(velocity),
-            profile.FORCE_ACTUAL: self.units.per_mille(force),
-            profile.FOLLOWING_ERROR_ACTUAL: self.units.increments(demand - actual),
+            profile.POSITION_DEMAND: units.increments(sample.demand_position),
+            profile.VELOCITY_DEMAND: units.increments(sample.demand_velocity),
+            profile.ACCELERATION_DEMAND: units.increments(sample.demand_acceleration),
+            profile.POSITION_ACTUAL: units.increments(sample.position),
+            profile.VELOCITY_ACTUAL: units.increments(sample.velocity),
+            profile.FORCE_ACTUAL: units.per_mille(sample.force),
+            profile.FOLLOWING_ERROR_ACTUAL: units.increments(sample.demand_position - sample.position),
             profile.AUTHORITY_HELD: self.held,
         }
-        return values.get(index)
+
+    def _on_read(self, index: int, subindex: int, od):
+        return self.values().get(index)
 
     def _control(self, controlword: int) -> None:
         with self.lock:
@@ -206,15 +278,13 @@ class EmulatedPositionerDrives:
         """Every drive in a synchronous state sends its positions and state, as sampled at the latest step."""
         for drive in self.drives:
             if drive.pdo_ready and drive.node.nmt.state == "OPERATIONAL":
-                demand, actual, velocity, force = drive.sample
-                tpdo = drive.node.tpdo
-                tpdo[1][profile.POSITION_DEMAND].raw = drive.units.increments(demand)
-                tpdo[1][profile.POSITION_ACTUAL].raw = drive.units.increments(actual)
-                tpdo[2][profile.STATUSWORD].raw = profile.statusword(drive.state, drive.following_error)
-                tpdo[2][profile.FORCE_ACTUAL].raw = drive.units.per_mille(force)
-                tpdo[2][profile.VELOCITY_ACTUAL].raw = drive.units.increments(velocity)
-                tpdo[1].transmit()
-                tpdo[2].transmit()
+                values = drive.values()
+                for number, transmission in enumerate(profile.TPDO_TRANSMISSION, start=1):
+                    pdo_map = drive.node.tpdo[number]
+                    if transmission == profile.SYNCHRONOUS and pdo_map.enabled:
+                        for variable in pdo_map:
+                            variable.raw = values[variable.index]
+                        pdo_map.transmit()
 
     def _on_ramp_start(self, drive: EmulatedDrive):
         def on_message(pdo_map) -> None:
@@ -290,11 +360,13 @@ class EmulatedPositionerDrives:
         a drive in fault reaction that stands still goes to FAULT."""
         p = self.positioner
         for k, drive in enumerate(self.drives):
-            demand, actual = float(sample.demand_position[p, k]), float(sample.position[p, k])
-            drive.sample = (demand, actual, float(sample.velocity[p, k]), float(sample.axis_force[p, k]))
+            drive.sample = DriveSample(
+                *(float(x[p, k]) for x in (sample.demand_position, sample.demand_velocity, sample.demand_acceleration)),
+                *(float(x[p, k]) for x in (sample.position, sample.velocity, sample.axis_force)),
+            )
             window = drive.node.data_store.get(profile.FOLLOWING_ERROR_WINDOW, {}).get(0)
             limit = drive.units.metres(struct.unpack("<I", window)[0]) if window else math.inf
-            beyond = abs(demand - actual) > limit and drive.executing
+            beyond = abs(drive.sample.demand_position - drive.sample.position) > limit and drive.executing
             if beyond and not drive.following_error:
                 drive.node.emcy.send(profile.EMCY_FOLLOWING_ERROR, 0x20)
             drive.following_error = beyond

@@ -216,15 +216,8 @@ class PartSimNode(Node):
         sample = self.cell.advance(now)
         if sample is not None:
             self._publish(sample)
-            for index, bus in enumerate(self.buses):
-                bus.update(
-                    sample.demand_position[index],
-                    sample.position[index],
-                    sample.velocity[index],
-                    sample.axis_force[index],
-                )
-                drives = self.cell.drives[3 * index : 3 * index + 3]
-                bus.finish_faults([drive.clock.stopped(sample.time) for drive in drives])
+            for bus in self.buses:
+                bus.report(self.cell, sample)
         for bus in self.buses:
             bus.tick(now)
 

@@ -153,11 +153,14 @@ def test_a_merge_executed_by_twelve_drives_from_their_tables_ends_at_the_target(
     # each drive acknowledged the authority, and the reports follow the trajectory the drives execute
     for master in emulated.masters:
         assert master.held_ramp().start == pytest.approx(authority.start, abs=1e-9)
-    for master, trajectory, master_reports in zip(emulated.masters, loaded, reports, strict=True):
+    for trajectory, master_reports in zip(loaded, reports, strict=True):
         moving = [r for r in master_reports if start + 0.1 < r.stamp_ns * 1e-9 - emulated.epoch_ns * 1e-9]
         assert moving
         for report in moving[::10]:
             assert np.abs(report.demand - report.actual).max() < 2e-5
+            planned = trajectory.sample(report.stamp_ns * 1e-9 - emulated.epoch_ns * 1e-9)
+            # the latched step is about one loop period older than the SYNC (a_max 10 mm/s^2; 30 ms allowed)
+            np.testing.assert_allclose(report.demand_velocity, planned.velocity, atol=0.01 * 0.03)
         final = master_reports[-1]
         np.testing.assert_allclose(final.actual, trajectory.positions[-1], atol=2e-7)
 
@@ -167,11 +170,12 @@ def test_a_drive_fault_raises_its_emergency_and_its_fault_bit(emulated):
     bus, master = emulated.buses[1], emulated.masters[1]
     bus.drives[2].fault(profile.EMCY_DRIVE_FAULT)
     reports = run_steps(emulated, [None] * 4, 0.2)
-    reason = master.drive_fault(reports[1][-1])
+    assert reports[1]
+    reason = master.drive_fault()
     assert reason.startswith("positioner_2_z: drive 23 EMCY 0x4310"), reason
-    reason = master.drive_fault(reports[1][-1])
+    reason = master.drive_fault()
     assert "positioner_2_z: drive 23 reports FAULT" in reason, reason
-    assert master.drive_fault(reports[0][-1]) is None
+    assert emulated.masters[0].drive_fault() is None
 
 
 def test_drives_whose_heartbeat_stops_or_whose_bus_falls_silent_are_seen_so(emulated):
