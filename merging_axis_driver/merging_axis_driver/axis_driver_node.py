@@ -20,7 +20,15 @@ from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
 from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError
 from merging_core.movement_authority import AUTHORITY_MARGIN, SAME_TRAJECTORY, AuthorityGrant, authority_start_ns
-from merging_core.path_stop import StopCommand, StoppingClock, StopRamp, design_stop, ramp_start_ns, trajectory_sampler
+from merging_core.path_stop import (
+    STOP_LEAD,
+    StopCommand,
+    StoppingClock,
+    StopRamp,
+    design_stop,
+    ramp_start_ns,
+    trajectory_sampler,
+)
 from merging_core.system_model import default_model_path, load_model
 from merging_core.watchdog_clock import WatchdogClock
 from merging_interfaces.msg import DriveCommand, DriverStatus, JointTrajectoryControllerState
@@ -400,7 +408,8 @@ class AxisDriverNode(Node):
         """cia402: a drive's emergency, fault or following-error bit, or its heartbeat missing, stops the cell; drives
         that cannot be reached (no report for REACHABLE) stop on the authority they acknowledged, which the driver
         announces. True when a stop was started."""
-        reason = self.master.drive_fault()
+        fault = self.master.drive_fault()
+        reason, on_path = fault if fault is not None else (None, True)
         heartbeats = {
             f"drive {node.id}": self.watchdog_clock.silence(f"drive {node.id}", (heard - self.epoch_ns) * 1e-9, now)
             for node, heard in zip(self.master.nodes, self.master.heartbeat_times(), strict=True)
@@ -426,7 +435,8 @@ class AxisDriverNode(Node):
             )
         if reason is None:
             return False
-        self._request_stop(now, clock_now, reason)
+        # drives that still follow the path stop later, so that every peer hears the stop before it begins
+        self._request_stop(now, clock_now, reason, AUTHORITY_MARGIN if on_path else STOP_LEAD)
         return True
 
     def _lost_peer(self, peer_silence: dict[str, float], trajectory, now: float) -> tuple[StopRamp, str] | None:
@@ -449,12 +459,12 @@ class AxisDriverNode(Node):
                 lost.append((authority_grant(msg, self.epoch_ns).ramp, reason))
         return min(lost, key=lambda item: item[0].standstill, default=None)
 
-    def _request_stop(self, now: float, clock_now, reason: str) -> None:
-        """Design the shortest stop within every known axis' e-stop limits, to begin at ramp_start_ns (STOP_LEAD
-        from now, on the common grid); announce it and follow it."""
+    def _request_stop(self, now: float, clock_now, reason: str, lead: float = STOP_LEAD) -> None:
+        """Design the shortest stop within every known axis' e-stop limits, to begin at ramp_start_ns (lead from
+        now, on the common grid); announce it and follow it."""
         if self.clock.command is not None:
             return
-        start_ns = ramp_start_ns(clock_now.nanoseconds)
+        start_ns = ramp_start_ns(clock_now.nanoseconds, lead)
         sample, a_stop, j_stop = self._stop_sampler(self.trajectory)
         self._announce_stop(now, design_stop((start_ns - self.epoch_ns) * 1e-9, sample, a_stop, j_stop), reason)
 

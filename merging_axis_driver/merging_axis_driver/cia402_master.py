@@ -69,7 +69,7 @@ class Cia402Master:
         self.answers: dict[tuple[int, int], tuple[int, dict]] = {}  # (drive, tpdo) -> (ns received, values)
         self.heartbeats: dict[int, int] = {}  # drive -> ns of its newest heartbeat
         self.held: dict[int, float] = {}  # drive -> AUTHORITY_HELD it acknowledged
-        self.emergencies: collections.deque[str] = collections.deque()
+        self.emergencies: collections.deque[tuple[str, bool]] = collections.deque()  # (why, on the path)
         self.sent_ramps: dict[float, StopRamp] = {}  # ramp start s after the trajectory start -> the ramp granted
         self.sent: tuple | None = None
         self.trajectory_start: float | None = None  # s of the loaded trajectory (the driver's epoch)
@@ -98,7 +98,11 @@ class Cia402Master:
     def _emcy_callback(self, k: int):
         def on_emcy(error) -> None:
             self.emergencies.append(
-                f"{self.joint_names[k]}: drive {self.nodes[k].id} EMCY 0x{error.code:04X} ({error.get_desc() or 'manufacturer'})"
+                (
+                    f"{self.joint_names[k]}: drive {self.nodes[k].id} EMCY 0x{error.code:04X} "
+                    f"({error.get_desc() or 'manufacturer'})",
+                    error.code in profile.ON_PATH_EMERGENCIES,
+                )
             )
 
         return on_emcy
@@ -145,7 +149,7 @@ class Cia402Master:
         node.tpdo.read()
         for number, (layout, kind) in enumerate(zip(profile.TPDOS, profile.TPDO_TRANSMISSION, strict=True), start=1):
             self._map(node.tpdo[number], layout, 0x80 + 0x100 * number + node.id, kind)
-            node.tpdo[number].add_callback(self._answer_callback(k, number))
+            node.tpdo[number].add_callback(self._answer_callback(k, number, [index for index, _ in layout]))
 
     @staticmethod
     def _map(pdo_map, layout, cob_id: int, transmission: int) -> None:
@@ -155,9 +159,11 @@ class Cia402Master:
         pdo_map.cob_id, pdo_map.trans_type, pdo_map.enabled = cob_id, transmission, True
         pdo_map.save()
 
-    def _answer_callback(self, k: int, number: int):
+    def _answer_callback(self, k: int, number: int, indices: list[int]):
+        layout = profile.pdo_struct(indices)
+
         def on_answer(pdo_map) -> None:
-            values = {variable.index: variable.raw for variable in pdo_map}
+            values = dict(zip(indices, layout.unpack(pdo_map.data), strict=True))
             received = self.now_ns()
             with self.lock:
                 self.answers[(k, number)] = (received, values)
@@ -244,7 +250,7 @@ class Cia402Master:
         report = self._report()
         if grant is not None and self.ready:
             self._send_grant(grant)
-        if self.sync_ns is None or now_ns - self.sync_ns >= round(self.config.sync_period * 1e9) * 0.9:
+        if self.sync_ns is None or now_ns - self.sync_ns >= round(self.config.sync_period * 1e9) * 0.75:
             self.sync_ns = now_ns
             self.network.sync.transmit()
         if now_ns >= self.heartbeat_due_ns:
@@ -285,9 +291,10 @@ class Cia402Master:
         """ns of each drive's newest heartbeat (of the bring-up for one never heard)."""
         return [self.heartbeats.get(k, self.ready_ns) for k in range(len(self.nodes))]
 
-    def drive_fault(self) -> str | None:
-        """An emergency heard, or a drive whose newest report's statusword shows a fault or a following error; None
-        if none."""
+    def drive_fault(self) -> tuple[str, bool] | None:
+        """(why, on_path): an emergency heard, or a drive whose newest report's statusword shows a fault or a
+        following error; on_path when the drives still follow the path (an emergency of ON_PATH_EMERGENCIES: they
+        keep to their authority). None if none."""
         if self.emergencies:
             return self.emergencies.popleft()
         report = self.latest_report
@@ -297,7 +304,10 @@ class Cia402Master:
             state = profile.power_state(word)
             if state != "OPERATION ENABLED" or word & profile.FOLLOWING_ERROR_BIT:
                 what = "following error" if word & profile.FOLLOWING_ERROR_BIT else state
-                return f"{self.joint_names[k]}: drive {self.nodes[k].id} reports {what} (statusword 0x{word:04X})"
+                return (
+                    f"{self.joint_names[k]}: drive {self.nodes[k].id} reports {what} (statusword 0x{word:04X})",
+                    False,
+                )
         return None
 
     def held_ramp(self) -> StopRamp | None:

@@ -24,6 +24,7 @@ from merging_core.system_model import default_model_path, load_model
 from merging_ros.conversions import seconds
 
 from .bag_reader import MergeRecording, read_recording
+from .can_log import BusTraffic, read_can_logs
 
 STEADY_MARGIN = 0.5  # s trimmed from both ends of each phase for the "steady motion" comparison
 
@@ -206,6 +207,7 @@ def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> 
         lines += section_lines
         figures += section_figures
     lines += [*_reference_section(context), *_supervision_section(context), *_topics_section(context)]
+    lines += _can_section(read_can_logs(bag))
     for file_name, figure, caption in figures:
         figure.tight_layout()
         figure.savefig(bag / file_name, dpi=90)
@@ -429,6 +431,30 @@ def _topics_section(c: ReportContext) -> list[str]:
     ]
     lines.append("")
     return lines
+
+
+def _can_section(buses: list[BusTraffic]) -> list[str]:
+    """cia402 runs: what each CAN bus carried (its candump log in can/)."""
+    if not buses:
+        return []
+    lines = [
+        "## CAN buses",
+        "",
+        "From the candump logs in can/ (python-can's reader): frames per second over the log, SYNCs and the longest "
+        "gap between them, PDO frames, heartbeats per node, SDO frames (configuration and trajectory tables), "
+        "emergencies.",
+        "",
+        "| bus | frames | frames/s | SYNC | longest SYNC gap ms | PDO frames | heartbeats (node: count) | SDO | EMCY |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for bus in buses:
+        beats = " ".join(f"{node}: {count}" for node, count in sorted(bus.heartbeats.items()))
+        emergencies = " ".join(f"{node}: 0x{code:04X} at {t:.2f} s" for t, node, code in bus.emergencies) or "none"
+        lines.append(
+            f"| {bus.name} | {bus.frames} | {bus.frame_rate:.0f} | {bus.syncs} | {bus.longest_sync_gap * 1e3:.0f} | "
+            f"{sum(bus.pdos.values())} | {beats} | {bus.sdo_frames} | {emergencies} |"
+        )
+    return [*lines, ""]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -87,9 +87,34 @@ FOLLOWING_ERROR_BIT = 0x2000
 EMCY_FOLLOWING_ERROR = 0x8611
 EMCY_HEARTBEAT = 0x8130  # the master's heartbeat is missing (consumer timeout)
 EMCY_DRIVE_FAULT = 0x4310  # excess temperature, drive: a fault with a controlled stop
+# after these the drive still follows the path (it keeps to its authority or a coordinated stop)
+ON_PATH_EMERGENCIES = (EMCY_DRIVE_FAULT, EMCY_HEARTBEAT)
 
 TABLE_HEADER = struct.Struct("<qI")  # trajectory start ns of the common clock, point count
 TABLE_RECORD = struct.Struct("<dddd")  # s after the start, position increments, increments/s, increments/s^2
+
+
+# struct codes of the mappable objects, for packing and unpacking PDOs without going through each variable
+OBJECT_FORMATS = {
+    CONTROLWORD: "H",
+    STATUSWORD: "H",
+    AUTHORITY_RAMP_START: "d",
+    AUTHORITY_DECELERATION: "f",
+    AUTHORITY_JERK: "f",
+    AUTHORITY_HELD: "d",
+    ACCELERATION_DEMAND: "i",
+    POSITION_DEMAND: "i",
+    POSITION_ACTUAL: "i",
+    VELOCITY_DEMAND: "i",
+    VELOCITY_ACTUAL: "i",
+    FORCE_ACTUAL: "h",
+    FOLLOWING_ERROR_ACTUAL: "i",
+}
+
+
+def pdo_struct(indices) -> struct.Struct:
+    """The little-endian layout of a PDO mapping these objects in this order (KeyError for an unmappable one)."""
+    return struct.Struct("<" + "".join(OBJECT_FORMATS[index] for index in indices))
 
 
 def power_state(statusword: int) -> str:

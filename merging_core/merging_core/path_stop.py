@@ -286,7 +286,9 @@ class StoppingClock:
         return self.ramp is not None and t >= self.ramp.end_time
 
 
-def ramp_start_ns(detection_ns: int) -> int:
-    """The common-clock instant (ns) at which a stop detected at detection_ns begins: STOP_LEAD later, on the grid."""
-    earliest = detection_ns + round(STOP_LEAD * 1e9)
+def ramp_start_ns(detection_ns: int, lead: float = STOP_LEAD) -> int:
+    """The common-clock instant (ns) at which a stop detected at detection_ns begins: lead (s) later, on the grid.
+    STOP_LEAD when the axes may have left the path; longer when they still follow it (a drive's controlled-stop
+    fault), so that every peer hears the stop before it begins."""
+    earliest = detection_ns + round(lead * 1e9)
     return -(-earliest // STOP_GRID_NS) * STOP_GRID_NS

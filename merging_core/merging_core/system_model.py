@@ -65,7 +65,7 @@ class Canopen:
     channels: tuple[str, ...] = ("can0", "can1", "can2", "can3")
     node_ids: tuple[tuple[int, int, int], ...] = ((11, 12, 13), (21, 22, 23), (31, 32, 33), (41, 42, 43))
     master_node_id: int = 127
-    sync_period: float = 0.02
+    sync_period: float = 0.04
     heartbeat_period: float = 0.1
     increments_per_metre: float = 1e8
 

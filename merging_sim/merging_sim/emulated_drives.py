@@ -174,6 +174,7 @@ class EmulatedDrive:
         self.sample = DriveSample(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         self.heartbeat_lost = False
         self.pdo_ready = False
+        self.synchronous_tpdos: list[tuple[int, struct.Struct, list[int]]] = []  # (COB-ID, layout, objects)
         self.node.add_write_callback(self._on_write)
         self.node.add_read_callback(self._on_read)
 
@@ -279,12 +280,8 @@ class EmulatedPositionerDrives:
         for drive in self.drives:
             if drive.pdo_ready and drive.node.nmt.state == "OPERATIONAL":
                 values = drive.values()
-                for number, transmission in enumerate(profile.TPDO_TRANSMISSION, start=1):
-                    pdo_map = drive.node.tpdo[number]
-                    if transmission == profile.SYNCHRONOUS and pdo_map.enabled:
-                        for variable in pdo_map:
-                            variable.raw = values[variable.index]
-                        pdo_map.transmit()
+                for cob_id, layout, indices in drive.synchronous_tpdos:
+                    self.network.send_message(cob_id, layout.pack(*(values[index] for index in indices)))
 
     def _on_ramp_start(self, drive: EmulatedDrive):
         def on_message(pdo_map) -> None:
@@ -310,6 +307,12 @@ class EmulatedPositionerDrives:
         node = drive.node
         node.tpdo.read()
         node.rpdo.read()
+        drive.synchronous_tpdos = [
+            (pdo_map.cob_id, profile.pdo_struct(indices), indices)
+            for pdo_map in node.tpdo.values()
+            if pdo_map.enabled and pdo_map.trans_type is not None and 1 <= pdo_map.trans_type <= 240
+            for indices in [[variable.index for variable in pdo_map]]
+        ]
         node.rpdo.subscribe()
         node.rpdo[1].add_callback(lambda pdo_map: drive._control(int(pdo_map[profile.CONTROLWORD].raw)))
         node.rpdo[3].add_callback(self._on_ramp_start(drive))

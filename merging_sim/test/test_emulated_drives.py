@@ -171,10 +171,10 @@ def test_a_drive_fault_raises_its_emergency_and_its_fault_bit(emulated):
     bus.drives[2].fault(profile.EMCY_DRIVE_FAULT)
     reports = run_steps(emulated, [None] * 4, 0.2)
     assert reports[1]
-    reason = master.drive_fault()
-    assert reason.startswith("positioner_2_z: drive 23 EMCY 0x4310"), reason
-    reason = master.drive_fault()
-    assert "positioner_2_z: drive 23 reports FAULT" in reason, reason
+    reason, on_path = master.drive_fault()
+    assert reason.startswith("positioner_2_z: drive 23 EMCY 0x4310") and on_path, reason  # a controlled stop
+    reason, on_path = master.drive_fault()
+    assert "positioner_2_z: drive 23 reports FAULT" in reason and not on_path, reason
     assert emulated.masters[0].drive_fault() is None
 
 

@@ -23,4 +23,4 @@ positioners:                         # ball-joint centres in the part frame, m (
 # canopen: {interface, channels, node_ids, master_node_id, sync_period, heartbeat_period, increments_per_metre}
 # configures the cia402 backend's buses (one per positioner); omitted here, so the defaults of
 # merging_core.system_model.Canopen hold: socketcan on can0..can3, drives 11-13, 21-23, 31-33, 41-43 (x, y, z),
-# master 127, SYNC every 20 ms, heartbeats every 100 ms, 1e8 increments per metre (10 nm).
+# master 127, SYNC every 40 ms, heartbeats every 100 ms, 1e8 increments per metre (10 nm).
