@@ -26,11 +26,30 @@ STOPS = {
 }
 # a driver paused for less than the heartbeat timeout changes nothing: its drives execute their authority meanwhile
 COMPLETES = ["kill:planner@3s", "kill:recorder@3s", "pause:driver_positioner_2@3s:0.1s", "pause:part_sim@3s:0.1s"]
+# the cia402 backend (CANopen on the emulated buses): the drives' own faults, their heartbeats, a dead bus, a dead
+# driver and a silent simulation stop the cell; a paused driver changes nothing
+CIA402_STOPS = {
+    "drive_fault:positioner_2_z@3s": "positioner_2_z: drive 23 EMCY 0x4310",
+    "drive_heartbeat:positioner_2@3s": "heartbeat of drive 2",
+    "bus_silence:positioner_2@3s": "drives of positioner_2 unreachable",
+    "kill:driver_positioner_2@3s": "heartbeat of positioner_2 missing",
+    "silence:part_sim@3s": "unreachable",
+}
 
 
-def run_demo(tmp_path, fault):
+def run_demo(tmp_path, fault, backend="sim"):
     result = subprocess.run(
-        [sys.executable, "-m", "merging_bringup.demo", "--bags", str(tmp_path), "--inject", fault],
+        [
+            sys.executable,
+            "-m",
+            "merging_bringup.demo",
+            "--bags",
+            str(tmp_path),
+            "--inject",
+            fault,
+            "--backend",
+            backend,
+        ],
         capture_output=True,
         text=True,
         timeout=240,
@@ -76,3 +95,30 @@ def test_planner_or_recorder_loss_or_a_short_pause_does_not_stop_the_merge(tmp_p
             count = sum(1 for connection, _, raw in reader.messages() if reader.deserialize(raw, connection.msgtype))
         assert count > 1000  # everything up to the last complete chunk, before the kill at 3 s
         assert np.max(recording.part_time) - np.min(recording.part_time) > 2.0
+
+
+@pytest.mark.parametrize("fault", sorted(CIA402_STOPS))
+def test_cia402_fault_ends_in_a_coordinated_stop_without_internal_force(tmp_path, fault):
+    """Measured: 0 N of internal force in each (the stop begins where every drive hears it first, or, for drives
+    that cannot be reached, on the authority they acknowledged)."""
+    result, bag, recording = run_demo(tmp_path, fault, "cia402")
+    model = load_model(default_model_path())
+    stop = stop_metrics(recording, model)
+    assert stop is not None, result.stdout[-2000:]
+    assert CIA402_STOPS[fault] in stop.reason, stop.reason
+    assert np.abs(np.array(recording.internal_force)).max() <= 1000.0
+    assert stop.peak_force_ratio < 1.0 and stop.standstill_after <= 0.6
+    lost = lost_messages(recording)
+    assert all(count == 0 for count in lost.values()), lost
+    assert_reference_within_limits(recording, model)
+    report = (bag / "report.md").read_text()
+    assert "COORDINATED STOP" in report and "## CAN buses" in report
+
+
+def test_cia402_driver_paused_for_a_tenth_of_a_second_changes_nothing(tmp_path):
+    result, _, recording = run_demo(tmp_path, "pause:driver_positioner_2@3s:0.1s", "cia402")
+    assert "within 0.1 mm / 0.001 deg" in result.stdout
+    model = load_model(default_model_path())
+    assert stop_metrics(recording, model) is None
+    assert np.abs(np.array(recording.internal_force)).max() <= 100.0
+    assert_reference_within_limits(recording, model)

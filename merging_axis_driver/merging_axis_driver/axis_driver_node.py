@@ -60,6 +60,7 @@ DRIVE_FEED = "drive feed"  # the watched signal of this driver's own drives
 CONNECTION_CHECK = 0.1  # s between looks, at start-up, for the drives' node on the command topics
 BACKENDS = ("sim", "cia402")
 REACHABLE = 0.1  # s: cia402 drives whose reports are older than this cannot be told to stop
+DEADLINE_GRACE = 2  # loop periods a driver just out of a stall waits for a peer's queued commands
 
 PARAMETERS = (
     NodeParameter("positioner", "positioner_1", "the positioner this driver drives (its namespace is <cell>/<it>)"),
@@ -451,7 +452,10 @@ class AxisDriverNode(Node):
             if abs(seconds(msg.trajectory_start, self.epoch_ns) - trajectory.start_time) > SAME_TRAJECTORY:
                 continue
             due = seconds(msg.ramp_start, self.epoch_ns) - now
-            if peer_silence[peer] > self.limits.heartbeat_timeout or due < AUTHORITY_MARGIN:
+            # just after a stall of its own this driver may not have taken the peer's newer commands from its queue
+            # yet: it waits DEADLINE_GRACE loops for them, which the margin allows
+            grace = DEADLINE_GRACE * self.period if self.watchdog_clock.stalled_within(now, 2 * self.period) else 0.0
+            if peer_silence[peer] > self.limits.heartbeat_timeout or due < AUTHORITY_MARGIN - grace:
                 reason = (
                     f"heartbeat of {peer} missing for {peer_silence[peer] * 1e3:.0f} ms (timeout "
                     f"{self.limits.heartbeat_timeout * 1e3:.0f} ms): its drives end their authority in {due * 1e3:.0f} ms"

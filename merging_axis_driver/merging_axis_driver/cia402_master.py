@@ -33,6 +33,7 @@ from merging_core.path_stop import StopRamp
 
 STATE_TIMEOUT = 1.0  # s for a drive to reach a power state it was commanded to
 CONNECT_RETRY = 0.5  # s between attempts to reach drives that do not answer yet
+SENT_RAMPS_KEPT = 64  # grants remembered for matching the drives' acknowledgements (3.2 s of 50 ms steps)
 
 
 class Cia402Error(RuntimeError):
@@ -41,8 +42,8 @@ class Cia402Error(RuntimeError):
 
 @dataclass(frozen=True)
 class DriveReport:
-    """The three drives as sampled at one SYNC (stamp ns): (3,) demand position m, velocity m/s, acceleration
-    m/s^2, actual position m and velocity m/s, axis force N, and their statuswords."""
+    """The three drives as they answered one SYNC, sampled at stamp (ns, their SAMPLE_TIME): (3,) demand position m,
+    velocity m/s, acceleration m/s^2, actual position m and velocity m/s, axis force N, and their statuswords."""
 
     stamp_ns: int
     demand: np.ndarray
@@ -75,6 +76,7 @@ class Cia402Master:
         self.trajectory_start: float | None = None  # s of the loaded trajectory (the driver's epoch)
         self.sync_ns: int | None = None
         self.latest_report: DriveReport | None = None
+        self.reported_sync_ns: int | None = None  # the SYNC the latest report answers
         self.heartbeat_due_ns = 0
         self.ready_ns = 0  # when the drives were enabled
         self.ready = False
@@ -147,8 +149,9 @@ class Cia402Master:
         for number, layout in enumerate(profile.RPDOS, start=1):
             self._map(node.rpdo[number], layout, 0x100 + 0x100 * number + first, profile.ON_CHANGE)
         node.tpdo.read()
-        for number, (layout, kind) in enumerate(zip(profile.TPDOS, profile.TPDO_TRANSMISSION, strict=True), start=1):
-            self._map(node.tpdo[number], layout, 0x80 + 0x100 * number + node.id, kind)
+        tpdos = zip(profile.TPDOS, profile.TPDO_TRANSMISSION, profile.TPDO_COB_BASES, strict=True)
+        for number, (layout, kind, base) in enumerate(tpdos, start=1):
+            self._map(node.tpdo[number], layout, base + node.id, kind)
             node.tpdo[number].add_callback(self._answer_callback(k, number, [index for index, _ in layout]))
 
     @staticmethod
@@ -241,6 +244,8 @@ class Cia402Master:
         start.transmit()  # last: the drives apply the grant on it
         with self.lock:
             self.sent_ramps[offset] = StopRamp(grant.ramp.start, *shape_values(shape))
+            while len(self.sent_ramps) > SENT_RAMPS_KEPT:
+                self.sent_ramps.pop(next(iter(self.sent_ramps)))
         self.sent = key
 
     def step(self, grant: AuthorityGrant | None) -> DriveReport | None:
@@ -261,7 +266,7 @@ class Cia402Master:
     def _report(self) -> DriveReport | None:
         """The answers to the newest SYNC, once, when every drive has sent them."""
         sync_ns = self.sync_ns
-        if sync_ns is None or (self.latest_report is not None and self.latest_report.stamp_ns == sync_ns):
+        if sync_ns is None or sync_ns == self.reported_sync_ns:
             return None
         synchronous = [n for n, kind in enumerate(profile.TPDO_TRANSMISSION, start=1) if kind == profile.SYNCHRONOUS]
         values = []
@@ -275,8 +280,12 @@ class Cia402Master:
         def metres(index: int) -> np.ndarray:
             return np.array([u.metres(v[index]) for u, v in zip(self.units, values, strict=True)])
 
+        self.reported_sync_ns = sync_ns
+        stamp_ns = profile.sample_time_ns(int(values[0][profile.SAMPLE_TIME]), sync_ns)
+        if self.latest_report is not None and stamp_ns <= self.latest_report.stamp_ns:
+            return None  # the drives have not sampled since their last answer
         self.latest_report = DriveReport(
-            sync_ns,
+            stamp_ns,
             metres(profile.POSITION_DEMAND),
             metres(profile.VELOCITY_DEMAND),
             metres(profile.ACCELERATION_DEMAND),

@@ -23,9 +23,10 @@ class BusTraffic:
     syncs: int = 0
     pdos: collections.Counter = field(default_factory=collections.Counter)
     heartbeats: collections.Counter = field(default_factory=collections.Counter)
-    emergencies: list[tuple[float, int, int]] = field(default_factory=list)  # (s from the first frame, node, code)
+    emergencies: list[tuple[float, int, int]] = field(default_factory=list)  # (timestamp s, node, code)
     sdo_frames: int = 0
     longest_sync_gap: float = 0.0
+    first: float = 0.0  # s, timestamp of the first frame
 
     @property
     def frame_rate(self) -> float:
@@ -49,14 +50,15 @@ def read_can_log(path: Path) -> BusTraffic:
             last_sync = msg.timestamp
         elif function == 0x080 and node:
             code = int.from_bytes(bytes(msg.data[0:2]), "little")
-            traffic.emergencies.append((msg.timestamp - first, node, code))
-        elif 0x180 <= cob < 0x580:
+            traffic.emergencies.append((msg.timestamp, node, code))
+        elif 0x180 <= cob < 0x580 or function == 0x680:
             traffic.pdos[cob] += 1
         elif function in (0x580, 0x600):
             traffic.sdo_frames += 1
         elif function == 0x700:
             traffic.heartbeats[node] += 1
     traffic.span = (last - first) if first is not None else 0.0
+    traffic.first = first or 0.0
     return traffic
 
 

@@ -449,7 +449,9 @@ def _can_section(buses: list[BusTraffic]) -> list[str]:
     ]
     for bus in buses:
         beats = " ".join(f"{node}: {count}" for node, count in sorted(bus.heartbeats.items()))
-        emergencies = " ".join(f"{node}: 0x{code:04X} at {t:.2f} s" for t, node, code in bus.emergencies) or "none"
+        emergencies = (
+            " ".join(f"{node}: 0x{code:04X} at {t - bus.first:.2f} s" for t, node, code in bus.emergencies) or "none"
+        )
         lines.append(
             f"| {bus.name} | {bus.frames} | {bus.frame_rate:.0f} | {bus.syncs} | {bus.longest_sync_gap * 1e3:.0f} | "
             f"{sum(bus.pdos.values())} | {beats} | {bus.sdo_frames} | {emergencies} |"

@@ -35,6 +35,7 @@ AUTHORITY_DECELERATION = 0x2002  # REAL32, 1/s: the ramp's peak |d kappa / dt|
 AUTHORITY_JERK = 0x2003  # REAL32, 1/s^2: the ramp's peak |d^2 kappa / dt^2|
 AUTHORITY_HELD = 0x2004  # REAL64, s after the trajectory's start: the ramp start the drive holds (NaN: none)
 ACCELERATION_DEMAND = 0x2005  # INTEGER32, increments/s^2
+SAMPLE_TIME = 0x2006  # UNSIGNED32, ns of the common clock modulo 2^32: when the drive sampled what it reports
 ERROR_CODE = 0x603F
 CONTROLWORD, STATUSWORD = 0x6040, 0x6041
 MODES_OF_OPERATION, MODES_DISPLAY = 0x6060, 0x6061
@@ -61,8 +62,10 @@ TPDO_POSITIONS = ((POSITION_DEMAND, 32), (POSITION_ACTUAL, 32))  # on every SYNC
 TPDO_STATE = ((STATUSWORD, 16), (FORCE_ACTUAL, 16), (VELOCITY_ACTUAL, 32))  # on every SYNC
 TPDO_AUTHORITY = ((AUTHORITY_HELD, 64),)  # on change
 TPDO_DEMAND_RATES = ((VELOCITY_DEMAND, 32), (ACCELERATION_DEMAND, 32))  # on every SYNC
-TPDOS = (TPDO_POSITIONS, TPDO_STATE, TPDO_AUTHORITY, TPDO_DEMAND_RATES)  # TPDO 1..4, COB-ID 0x180..0x480 + node id
-TPDO_TRANSMISSION = (SYNCHRONOUS, SYNCHRONOUS, ON_CHANGE, SYNCHRONOUS)
+TPDO_SAMPLE = ((SAMPLE_TIME, 32), (FOLLOWING_ERROR_ACTUAL, 32))  # on every SYNC
+TPDOS = (TPDO_POSITIONS, TPDO_STATE, TPDO_AUTHORITY, TPDO_DEMAND_RATES, TPDO_SAMPLE)
+TPDO_TRANSMISSION = (SYNCHRONOUS, SYNCHRONOUS, ON_CHANGE, SYNCHRONOUS, SYNCHRONOUS)
+TPDO_COB_BASES = (0x180, 0x280, 0x380, 0x480, 0x680)  # + node id; the fifth outside the predefined set, unused here
 
 # controlword commands and bits
 SHUTDOWN, SWITCH_ON, ENABLE_OPERATION, DISABLE_VOLTAGE, QUICK_STOP = 0x06, 0x07, 0x0F, 0x00, 0x02
@@ -109,6 +112,7 @@ OBJECT_FORMATS = {
     VELOCITY_ACTUAL: "i",
     FORCE_ACTUAL: "h",
     FOLLOWING_ERROR_ACTUAL: "i",
+    SAMPLE_TIME: "I",
 }
 
 
@@ -195,3 +199,9 @@ def decode_table(data: bytes, units: AxisUnits) -> tuple[int, np.ndarray, np.nda
 
 
 NO_AUTHORITY = math.nan  # AUTHORITY_HELD of a drive that holds none
+WRAP_NS = 1 << 32  # SAMPLE_TIME's modulus (4.29 s)
+
+
+def sample_time_ns(sample_time: int, near_ns: int) -> int:
+    """The common-clock ns of a SAMPLE_TIME, the one nearest near_ns (within 2.1 s of it)."""
+    return near_ns + (sample_time - near_ns + WRAP_NS // 2) % WRAP_NS - WRAP_NS // 2

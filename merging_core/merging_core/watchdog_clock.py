@@ -36,6 +36,11 @@ class WatchdogClock:
         while self.stalls and self.stalls[0][1] < now - self.memory:
             self.stalls.popleft()
 
+    def stalled_within(self, now: float, span: float) -> bool:
+        """True when this watcher's latest stall ended less than span s before now: what it heard during the
+        stall may still be waiting in its queues."""
+        return bool(self.stalls) and now - self.stalls[-1][1] < span
+
     def running(self, t: float) -> float:
         """Running time s at wall time t (s, within the memory)."""
         stalled_after = sum(max(0.0, end - max(begin, t)) for begin, end in self.stalls)

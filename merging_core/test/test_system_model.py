@@ -48,6 +48,17 @@ def test_default_scenario_numbers(model):
             lambda d: d.__setitem__("supervision", {"heartbeat_timeout": 0.4}),
             "supervision: heartbeat_timeout 0.4 s + 0.25 s exceeds the shortest authority lead 0.550 s",
         ),
+        (
+            lambda d: d.__setitem__("canopen", {"node_ids": [[11, 12, 13], [21, 22, 21], [31, 32, 33], [41, 42, 43]]}),
+            "canopen.node_ids[1]: [21, 22, 21] must be distinct",
+        ),
+        (
+            lambda d: d.__setitem__("canopen", {"node_ids": [[11, 12, 13], [21, 22, 128], [31, 32, 33], [41, 42, 43]]}),
+            "canopen.node_ids[1][2]: expected a CANopen node id 1..127, got 128",
+        ),
+        (lambda d: d.__setitem__("canopen", {"channels": ["can0"]}), "canopen.channels: expected 4 channel names"),
+        (lambda d: d.__setitem__("canopen", {"sync_period": 0}), "canopen.sync_period: must be > 0"),
+        (lambda d: d.__setitem__("canopen", {"bitrate": 1}), "canopen: unknown key(s) ['bitrate']"),
     ],
 )
 def test_bad_files_are_rejected_naming_the_key(edit, key):

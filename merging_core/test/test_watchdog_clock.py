@@ -59,3 +59,10 @@ def test_a_long_silence_grows_with_running_time_after_stalls_are_forgotten(inter
 def test_a_stamp_after_now_is_a_negative_silence():
     clock = run(100.0 + PERIOD * np.arange(5))
     assert np.isclose(clock.silence("peer", 100.045, 100.04), -0.005)
+
+
+def test_a_stall_is_recent_for_the_span_after_it_ends():
+    clock = run(100.0 + PERIOD * np.array([0, 1, 2, 12, 13]))  # a stall from 100.03 to 100.12
+    assert clock.stalled_within(100.13, 2 * PERIOD)
+    assert not clock.stalled_within(100.15, 2 * PERIOD)
+    assert not run(100.0 + PERIOD * np.arange(5)).stalled_within(100.04, 2 * PERIOD)

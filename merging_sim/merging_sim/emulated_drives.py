@@ -100,9 +100,10 @@ class TableDownload:
 
 @dataclass(frozen=True)
 class DriveSample:
-    """One axis at a step: demand position m, velocity m/s, acceleration m/s^2; actual position m, velocity m/s;
-    the axis force N."""
+    """One axis at a step (time ns of the common clock): demand position m, velocity m/s, acceleration m/s^2;
+    actual position m, velocity m/s; the axis force N."""
 
+    time_ns: int
     demand_position: float
     demand_velocity: float
     demand_acceleration: float
@@ -170,8 +171,7 @@ class EmulatedDrive:
         self.following_error = False
         self.held = profile.NO_AUTHORITY  # AUTHORITY_HELD: the ramp start (s after the trajectory start) it holds
         self.trajectory_start_ns: int | None = None
-        # at the latest step: demand m, m/s, m/s^2; actual m, m/s; axis force N
-        self.sample = DriveSample(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        self.sample = DriveSample(0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # at the latest step
         self.heartbeat_lost = False
         self.pdo_ready = False
         self.synchronous_tpdos: list[tuple[int, struct.Struct, list[int]]] = []  # (COB-ID, layout, objects)
@@ -216,6 +216,7 @@ class EmulatedDrive:
             profile.VELOCITY_ACTUAL: units.increments(sample.velocity),
             profile.FORCE_ACTUAL: units.per_mille(sample.force),
             profile.FOLLOWING_ERROR_ACTUAL: units.increments(sample.demand_position - sample.position),
+            profile.SAMPLE_TIME: sample.time_ns % profile.WRAP_NS,
             profile.AUTHORITY_HELD: self.held,
         }
 
@@ -276,12 +277,14 @@ class EmulatedPositionerDrives:
         self.master_beat = True
 
     def _on_sync(self, can_id: int, data, timestamp: float) -> None:
-        """Every drive in a synchronous state sends its positions and state, as sampled at the latest step."""
-        for drive in self.drives:
+        """Every drive in a synchronous state sends its synchronous TPDOs: what it sampled at the latest step, and
+        when (SAMPLE_TIME; the three at the same step)."""
+        with self.lock:
+            values = [drive.values() for drive in self.drives]
+        for drive, drive_values in zip(self.drives, values, strict=True):
             if drive.pdo_ready and drive.node.nmt.state == "OPERATIONAL":
-                values = drive.values()
                 for cob_id, layout, indices in drive.synchronous_tpdos:
-                    self.network.send_message(cob_id, layout.pack(*(values[index] for index in indices)))
+                    self.network.send_message(cob_id, layout.pack(*(drive_values[index] for index in indices)))
 
     def _on_ramp_start(self, drive: EmulatedDrive):
         def on_message(pdo_map) -> None:
@@ -362,11 +365,18 @@ class EmulatedPositionerDrives:
         SYNC; a drive whose following error leaves its window (0x6065) sets statusword bit 13 and raises EMCY once;
         a drive in fault reaction that stands still goes to FAULT."""
         p = self.positioner
+        time_ns = self.epoch_ns + round(sample.time * 1e9)
+        with self.lock:
+            for k, drive in enumerate(self.drives):
+                drive.sample = DriveSample(
+                    time_ns,
+                    *(
+                        float(x[p, k])
+                        for x in (sample.demand_position, sample.demand_velocity, sample.demand_acceleration)
+                    ),
+                    *(float(x[p, k]) for x in (sample.position, sample.velocity, sample.axis_force)),
+                )
         for k, drive in enumerate(self.drives):
-            drive.sample = DriveSample(
-                *(float(x[p, k]) for x in (sample.demand_position, sample.demand_velocity, sample.demand_acceleration)),
-                *(float(x[p, k]) for x in (sample.position, sample.velocity, sample.axis_force)),
-            )
             window = drive.node.data_store.get(profile.FOLLOWING_ERROR_WINDOW, {}).get(0)
             limit = drive.units.metres(struct.unpack("<I", window)[0]) if window else math.inf
             beyond = abs(drive.sample.demand_position - drive.sample.position) > limit and drive.executing
