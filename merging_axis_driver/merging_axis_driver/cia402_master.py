@@ -33,6 +33,8 @@ from merging_core.path_stop import StopRamp
 
 STATE_TIMEOUT = 1.0  # s for a drive to reach a power state it was commanded to
 CONNECT_RETRY = 0.5  # s between attempts to reach drives that do not answer yet
+SDO_TIMEOUT, SDO_RETRIES = 1.0, 3  # s per SDO response and retries (the emulated drives share a loaded core)
+BRING_UP_ATTEMPTS = 5
 SENT_RAMPS_KEPT = 64  # grants remembered for matching the drives' acknowledgements (3.2 s of 50 ms steps)
 
 
@@ -86,6 +88,8 @@ class Cia402Master:
             self.network.add_node(node)
             node.nmt.add_heartbeat_callback(self._heartbeat_callback(k))
             node.emcy.add_callback(self._emcy_callback(k))
+            for number, layout in enumerate(profile.TPDOS, start=1):
+                node.tpdo[number].add_callback(self._answer_callback(k, number, [index for index, _ in layout]))
         self.network.connect(interface=interface, channel=channel)
 
     def close(self) -> None:
@@ -110,10 +114,12 @@ class Cia402Master:
         return on_emcy
 
     def bring_up(self, epoch_ns: int, stop: threading.Event) -> None:
-        """Configure and enable the three drives; waits for drives that do not answer yet until stop is set.
-        epoch_ns: the driver's epoch (its times in s count from it). Raises Cia402Error naming the drive."""
+        """Configure and enable the three drives; waits for drives that do not answer yet until stop is set, and
+        retries a bring-up that an unanswered SDO interrupted (BRING_UP_ATTEMPTS). epoch_ns: the driver's epoch
+        (its times in s count from it). Raises Cia402Error naming the drive."""
         self.epoch_ns = epoch_ns
         for k, node in enumerate(self.nodes):
+            node.sdo.RESPONSE_TIMEOUT, node.sdo.MAX_RETRIES = SDO_TIMEOUT, SDO_RETRIES
             while not stop.is_set():
                 try:
                     device_type = node.sdo[profile.DEVICE_TYPE].raw
@@ -127,10 +133,20 @@ class Cia402Master:
                     f"drive {node.id} ({self.joint_names[k]}): device type 0x{device_type:08X} is not a CiA 402 servo "
                     f"drive (0x{profile.DEVICE_TYPE_SERVO:08X})"
                 )
-            self._configure(k, node)
-        self.network.nmt.state = "OPERATIONAL"
-        for k, node in enumerate(self.nodes):
-            self._enable(k, node)
+        for attempt in range(1, BRING_UP_ATTEMPTS + 1):
+            try:
+                for k, node in enumerate(self.nodes):
+                    self._configure(k, node)
+                self.network.nmt.state = "OPERATIONAL"
+                for k, node in enumerate(self.nodes):
+                    self._enable(k, node)
+                break
+            except canopen.SdoCommunicationError as error:
+                if attempt == BRING_UP_ATTEMPTS or stop.is_set():
+                    raise Cia402Error(
+                        f"drives {[n.id for n in self.nodes]}: bring-up failed {attempt} times: {error}"
+                    ) from error
+                time.sleep(CONNECT_RETRY)
         self._control(profile.ENABLE_OPERATION)
         self.ready_ns, self.ready = self.now_ns(), True
 
@@ -145,14 +161,13 @@ class Cia402Master:
         node.sdo[profile.MODES_OF_OPERATION].raw = profile.INTERPOLATED_POSITION
         node.sdo[profile.INTERPOLATION_SUBMODE].raw = profile.BUFFERED_TABLE
         first = self.nodes[0].id
-        node.rpdo.read()
+        node.rpdo.read(from_od=True)  # the EDS's defaults: every mapping used is written below
         for number, layout in enumerate(profile.RPDOS, start=1):
             self._map(node.rpdo[number], layout, 0x100 + 0x100 * number + first, profile.ON_CHANGE)
-        node.tpdo.read()
+        node.tpdo.read(from_od=True)
         tpdos = zip(profile.TPDOS, profile.TPDO_TRANSMISSION, profile.TPDO_COB_BASES, strict=True)
         for number, (layout, kind, base) in enumerate(tpdos, start=1):
             self._map(node.tpdo[number], layout, base + node.id, kind)
-            node.tpdo[number].add_callback(self._answer_callback(k, number, [index for index, _ in layout]))
 
     @staticmethod
     def _map(pdo_map, layout, cob_id: int, transmission: int) -> None:
