@@ -114,7 +114,18 @@ class System:
         if self.backend == "cia402":
             ports = free_ports(len(names))
             channels = {name: remote_channel(port) for name, port in zip(names, ports, strict=True)}
-            sim += ["-p", "backend:=cia402", "-p", "can_interface:=remote"]
+            # 12 drives, one per axis, cost the loop 3 x the trajectory sampling of the sim backend's 4: at 50 Hz
+            # (sub-steps still 1 ms) it samples each drive once per 20 ms
+            sim += [
+                "-p",
+                "backend:=cia402",
+                "-p",
+                "can_interface:=remote",
+                "-p",
+                "rate:=50.0",
+                "-p",
+                "drive_state_divider:=1",
+            ]
             sim += ["-p", "can_channels:=[" + ", ".join(repr(c) for c in channels.values()) + "]"]
         self.nodes.append(
             NodeProcess(
