@@ -9,7 +9,10 @@ a SIGINT 2.6 s after its start, 1 of 30 instants), none from load. With one busy
 tests: two stops on a peer whose authority was due within 0.1 s (a driver held off > 0.3 s), and the dynamic axis
 forces 11-13 % off the plan against the 10 % asserted. Later runs stopped on drivers held off ~150 ms whose
 watchers were themselves ~100 ms behind; since then the lead is 0.6 s, the timeout 300 ms and the peers' margin
-0.25 s (a fresh clone then passed 164/164). No test is rerun automatically.
+0.25 s (a fresh clone then passed 164/164). A later fresh clone stopped twice on drivers held off ~240 ms, whose
+authority was then due within the peers' margin before their heartbeat timed out: the lead is now 0.8 s, so that
+the 300 ms heartbeat timeout, counted on the watcher's running time, is what a stall must exceed. No test is rerun
+automatically.
 """
 
 import os

@@ -75,6 +75,9 @@ def test_fault_ends_in_a_coordinated_stop_within_limits(tmp_path, fault):
         # from the ramp start: ~0.25 s from full speed within a_stop / j_stop, up to ~2 x that where the
         # trajectory itself accelerates (the conservative one-pass design)
         assert stop.standstill_after <= 0.6
+    if fault.startswith(("kill", "silence")):
+        # the lost driver's (or the silent cell's) drives and the live ones stop on one ramp (measured 0 N)
+        assert np.abs(np.array(recording.internal_force)).max() <= 1000.0
     lost = lost_messages(recording)
     assert all(count == 0 for count in lost.values()), lost
     assert_reference_within_limits(recording, model)

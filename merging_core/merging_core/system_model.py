@@ -49,7 +49,7 @@ class Supervision:
     path_tolerance: float = 2e-4
     heartbeat_timeout: float = 0.3
     internal_force_alarm: float = 1000.0
-    authority_lead: float = 0.6
+    authority_lead: float = 0.8
 
 
 SUPERVISION_FIELDS = tuple(f.name for f in dataclasses.fields(Supervision))

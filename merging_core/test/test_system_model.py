@@ -45,8 +45,8 @@ def test_default_scenario_numbers(model):
         ),
         (lambda d: d["axis_defaults"]["y"].__setitem__("v_max", float("nan")), "v_max: must be finite"),
         (
-            lambda d: d.__setitem__("supervision", {"heartbeat_timeout": 0.4}),
-            "supervision: heartbeat_timeout 0.4 s + 0.25 s exceeds the shortest authority lead 0.550 s",
+            lambda d: d.__setitem__("supervision", {"heartbeat_timeout": 0.6}),
+            "supervision: heartbeat_timeout 0.6 s + 0.25 s exceeds the shortest authority lead 0.750 s",
         ),
         (
             lambda d: d.__setitem__("canopen", {"node_ids": [[11, 12, 13], [21, 22, 21], [31, 32, 33], [41, 42, 43]]}),

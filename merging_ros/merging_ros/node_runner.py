@@ -19,7 +19,9 @@ from rclpy.signals import SignalHandlerOptions
 from . import process_signals
 
 UNTAKEABLE_MESSAGE = "Unable to convert call argument"  # rclpy could not convert a received message (ros2/rclpy#848)
-ASYNC_WRITER_THREAD = "dds.asyn"  # name prefix of Fast DDS's asynchronous writer thread
+# name prefixes of Fast DDS threads left at normal priority: the asynchronous writer, and the shared-memory
+# watchdog, which cleans up after a dead participant (in every process at once, ~3 s after a kill)
+NORMAL_PRIORITY_THREADS = ("dds.asyn", "dds.shm.wdog")
 SPIN_TIMEOUT = 0.1  # s: a spin loop checks for shutdown at least this often
 FINISH_WAIT = 10.0  # s a GracefulNode's long-running callbacks get to end after a stop signal
 
@@ -105,14 +107,16 @@ def poll_until(condition: Callable[[], object], timeout: float, interval: float)
 
 def set_realtime_priority(node: Node, priority: int) -> None:
     """SCHED_FIFO at priority (1-99) for every thread of the process (executor, DDS receive and event threads,
-    loop) but Fast DDS's asynchronous writer (ASYNC_WRITER_THREAD), which flushes no topic of ours and has been
-    seen busy-spinning, which at FIFO priority starves the control core; 0 leaves the process alone. Needs root or
-    CAP_SYS_NICE, else a warning."""
+    loop) but NORMAL_PRIORITY_THREADS: Fast DDS's asynchronous writer, which flushes no topic of ours and has been
+    seen busy-spinning, and its shared-memory watchdog, which cleans up after a killed participant in every process
+    at once (drivers held off ~250 ms, and false stops, came ~3 s after kills while it ran at their priority); at
+    FIFO priority either can starve the control core. 0 leaves the process alone. Needs root or CAP_SYS_NICE, else a
+    warning."""
     if priority <= 0:
         return
     try:
         for task in os.listdir("/proc/self/task"):
-            if not Path(f"/proc/self/task/{task}/comm").read_text().startswith(ASYNC_WRITER_THREAD):
+            if not Path(f"/proc/self/task/{task}/comm").read_text().startswith(NORMAL_PRIORITY_THREADS):
                 os.sched_setscheduler(int(task), os.SCHED_FIFO, os.sched_param(priority))
     except OSError as error:
         node.get_logger().warning(f"real-time priority {priority} not applied ({error})")
