@@ -19,8 +19,11 @@ import os
 
 import pytest
 
+from merging_bringup.processes import DDS_TRANSPORT
+
 os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.setdefault(*DDS_TRANSPORT)  # also for the nodes tests start themselves
 
 
 @pytest.fixture
