@@ -15,6 +15,16 @@ def assert_reference_within_limits(recording, model):
         assert getattr(peaks, name) <= 1.0 + 1e-6, peaks
 
 
+def peak_internal_force(recording, stop=None, settle: float = 0.5) -> float:
+    """N: the largest internal force recorded, up to settle s after the stop's standstill when there is a stop (a
+    simulation silenced by SIGSTOP resumes at shutdown, after its drivers are gone, and catches up what it missed:
+    that is not the merge)."""
+    forces = np.abs(np.array(recording.internal_force)).max(axis=1)
+    if stop is not None:
+        forces = forces[np.array(recording.force_time) <= stop.time + stop.standstill_after + settle]
+    return float(forces.max())
+
+
 def newton_residual(recording, model, window: float = 0.1) -> float:
     """N: the largest difference, over windows of about `window` s, between the mean of the recorded sum of the
     ball-joint forces and m (a - g) of the recorded part motion. Each force message is the mean over the interval

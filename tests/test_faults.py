@@ -13,7 +13,7 @@ from rosbags.typesys import Stores, get_typestore
 from merging_bringup.bag_reader import read_recording
 from merging_bringup.report import lost_messages, stop_metrics
 from merging_core.system_model import default_model_path, load_model
-from tests.bag_checks import assert_reference_within_limits
+from tests.bag_checks import assert_reference_within_limits, peak_internal_force
 
 pytestmark = pytest.mark.system
 
@@ -77,7 +77,7 @@ def test_fault_ends_in_a_coordinated_stop_within_limits(tmp_path, fault):
         assert stop.standstill_after <= 0.6
     if fault.startswith(("kill", "silence")):
         # the lost driver's (or the silent cell's) drives and the live ones stop on one ramp (measured 0 N)
-        assert np.abs(np.array(recording.internal_force)).max() <= 1000.0
+        assert peak_internal_force(recording, stop) <= 1000.0
     lost = lost_messages(recording)
     assert all(count == 0 for count in lost.values()), lost
     assert_reference_within_limits(recording, model)
@@ -109,7 +109,7 @@ def test_cia402_fault_ends_in_a_coordinated_stop_without_internal_force(tmp_path
     stop = stop_metrics(recording, model)
     assert stop is not None, result.stdout[-2000:]
     assert CIA402_STOPS[fault] in stop.reason, stop.reason
-    assert np.abs(np.array(recording.internal_force)).max() <= 1000.0
+    assert peak_internal_force(recording, stop) <= 1000.0
     assert stop.peak_force_ratio < 1.0 and stop.standstill_after <= 0.6
     lost = lost_messages(recording)
     assert all(count == 0 for count in lost.values()), lost

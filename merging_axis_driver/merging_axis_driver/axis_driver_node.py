@@ -409,6 +409,8 @@ class AxisDriverNode(Node):
         """cia402: a drive's emergency, fault or following-error bit, or its heartbeat missing, stops the cell; drives
         that cannot be reached (no report for REACHABLE) stop on the authority they acknowledged, which the driver
         announces. True when a stop was started."""
+        while self.master.warnings:
+            self.get_logger().warning(self.master.warnings.popleft())
         fault = self.master.drive_fault()
         reason, on_path = fault if fault is not None else (None, True)
         heartbeats = {

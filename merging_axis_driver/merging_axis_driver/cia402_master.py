@@ -73,6 +73,7 @@ class Cia402Master:
         self.heartbeats: dict[int, int] = {}  # drive -> ns of its newest heartbeat
         self.held: dict[int, float] = {}  # drive -> AUTHORITY_HELD it acknowledged
         self.emergencies: collections.deque[tuple[str, bool]] = collections.deque()  # (why, on the path)
+        self.warnings: collections.deque[str] = collections.deque()  # emergencies that need no stop, for the log
         self.sent_ramps: dict[float, StopRamp] = {}  # ramp start s after the trajectory start -> the ramp granted
         self.sent: tuple | None = None
         self.trajectory_start: float | None = None  # s of the loaded trajectory (the driver's epoch)
@@ -103,6 +104,9 @@ class Cia402Master:
 
     def _emcy_callback(self, k: int):
         def on_emcy(error) -> None:
+            if error.code == profile.EMCY_HEARTBEAT:  # it lost this master's heartbeat and keeps to its authority
+                self.warnings.append(f"{self.joint_names[k]}: drive {self.nodes[k].id} missed this master's heartbeat")
+                return
             self.emergencies.append(
                 (
                     f"{self.joint_names[k]}: drive {self.nodes[k].id} EMCY 0x{error.code:04X} "

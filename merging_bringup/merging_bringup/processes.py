@@ -152,7 +152,7 @@ class System:
         )
         if channels:
             bus_host = ["merging-can-bus", "--names", *names, "--ports", *(str(p) for p in ports)]
-            bus_host += ["--log-dir", str(self.bag_directory / "can")]
+            bus_host += ["--log-dir", str(self.bag_directory / "can"), "--realtime-priority", "20"]
             self.nodes.append(NodeProcess("can_bus", bus_host, self.log_dir, other_cpus, "merging_sim"))
         self.nodes.append(
             NodeProcess(

@@ -90,8 +90,9 @@ FOLLOWING_ERROR_BIT = 0x2000
 EMCY_FOLLOWING_ERROR = 0x8611
 EMCY_HEARTBEAT = 0x8130  # the master's heartbeat is missing (consumer timeout)
 EMCY_DRIVE_FAULT = 0x4310  # excess temperature, drive: a fault with a controlled stop
-# after these the drive still follows the path (it keeps to its authority or a coordinated stop)
-ON_PATH_EMERGENCIES = (EMCY_DRIVE_FAULT, EMCY_HEARTBEAT)
+# after these the drive still follows the path (it keeps to its authority or a coordinated stop); EMCY_HEARTBEAT
+# needs no stop at all: the drive keeps to the authority it holds, and a master that hears it is alive
+ON_PATH_EMERGENCIES = (EMCY_DRIVE_FAULT,)
 
 TABLE_HEADER = struct.Struct("<qI")  # trajectory start ns of the common clock, point count
 TABLE_RECORD = struct.Struct("<dddd")  # s after the start, position increments, increments/s, increments/s^2

@@ -10,6 +10,7 @@ recorder creates the bag directory that holds it) are kept and written when it a
 from __future__ import annotations
 
 import argparse
+import os
 import threading
 from pathlib import Path
 
@@ -95,10 +96,15 @@ def main(argv=None) -> None:
     parser.add_argument("--names", nargs="+", required=True, help="one bus per name (the positioners)")
     parser.add_argument("--ports", nargs="+", type=int, required=True, help="a TCP port on 127.0.0.1 per bus")
     parser.add_argument("--log-dir", type=Path, required=True, help="where <name>.log goes (inside the bag)")
+    parser.add_argument(
+        "--realtime-priority", type=int, default=0, help="SCHED_FIFO priority of every thread (0: normal scheduling)"
+    )
     arguments = parser.parse_args(argv)
     if len(arguments.names) != len(arguments.ports):
         parser.error(f"{len(arguments.names)} names but {len(arguments.ports)} ports")
     process_signals.install()
+    if arguments.realtime_priority > 0:  # before any thread starts: they inherit it (a bus does not stall)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(arguments.realtime_priority))
     frames = serve(arguments.names, arguments.ports, arguments.log_dir, process_signals.stop_requested)
     print("frames logged: " + ", ".join(f"{name} {count}" for name, count in frames.items()), flush=True)
 
