@@ -22,10 +22,12 @@ DDS_TRANSPORT = ("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
 
 
 def cpu_partition() -> tuple[set[int], set[int]]:
-    """(control CPUs, other CPUs): the simulated cell, which executes the motion, and the drivers, at real-time
-    priorities below it, share the last CPU this process may use; the planner, recorder and clients get the rest
-    (all CPUs on a single-CPU machine). With the drivers at real-time priority on every CPU the recorder fell 4 s
-    behind; at normal priority they joined stops late enough to brake at 2.2 x j_stop."""
+    """(control CPUs, other CPUs): the simulated cell, which executes the motion, runs on the last CPU this process
+    may use, the planner, recorder and clients on the rest (all CPUs on a single-CPU machine); the drivers, at a
+    real-time priority below the cell's, alternate between the two (System), so that neither the cell nor the
+    recorder starves them. With all four drivers next to the cell, its bursts held them off for up to ~300 ms (late
+    stops, false stops); with the drivers at real-time priority on every CPU the recorder fell 4 s behind; at normal
+    priority they joined stops late enough to brake at 2.2 x j_stop."""
     cpus = sorted(os.sched_getaffinity(0))
     control = {cpus[-1]}
     return control, set(cpus[:-1]) or control
@@ -163,7 +165,7 @@ class System:
                 "merging_sim",
             )
         )
-        for positioner in self.model.positioners:
+        for index, positioner in enumerate(self.model.positioners):
             arguments = ["-r", f"__ns:={cell}/{positioner.name}", "-p", f"positioner:={positioner.name}"]
             arguments += ["-p", "realtime_priority:=30"]
             if channels:
@@ -174,7 +176,7 @@ class System:
                     f"driver_{positioner.name}",
                     ["axis_driver_node", "--ros-args", *system_file, *arguments],
                     self.log_dir,
-                    control_cpus,
+                    control_cpus if index % 2 == 0 else other_cpus,
                     "merging_axis_driver",
                 )
             )
