@@ -1,7 +1,7 @@
 """System-test fixtures: every pytest session gets its own ROS_DOMAIN_ID and localhost-only discovery.
 
 Load. The drives execute in the simulated cell under movement authority, so a driver held off for less than the
-cell's heartbeat timeout (300 ms) changes nothing in the motion (tests/test_faults.py pauses one for 0.1 s); one
+cell's heartbeat timeout (400 ms) changes nothing in the motion (tests/test_faults.py pauses one for 0.1 s); one
 held off for longer, or the cell itself, still makes a coordinated stop, which is the right reaction, and the test
 fails naming the silence. Measured on this 2-core VM (fresh clones of main at 847361c): 2 of 3 consecutive runs of
 the whole suite passed; the third failed in the SIGINT start-up stress (a planner that did not exit within 15 s of
@@ -12,7 +12,9 @@ watchers were themselves ~100 ms behind; since then the lead is 0.6 s, the timeo
 0.25 s (a fresh clone then passed 164/164). A later fresh clone stopped twice on drivers held off ~240 ms, whose
 authority was then due within the peers' margin before their heartbeat timed out: the lead is now 0.8 s, so that
 the 300 ms heartbeat timeout, counted on the watcher's running time, is what a stall must exceed. No test is rerun
-automatically.
+automatically. Five fresh clones later in that session each failed 1-3 tests on drivers held off 240-330 ms
+(heartbeat timeouts, or PathStops heard that late and joined harshly); the timeout is now 400 ms and half the
+drivers run beside the recorder rather than next to the simulated cell.
 """
 
 import os

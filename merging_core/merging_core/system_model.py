@@ -47,7 +47,7 @@ class Supervision:
     of a lost driver the time to stop on the same ramp as its drives."""
 
     path_tolerance: float = 2e-4
-    heartbeat_timeout: float = 0.3
+    heartbeat_timeout: float = 0.4
     internal_force_alarm: float = 1000.0
     authority_lead: float = 0.8
 

@@ -183,6 +183,7 @@ def test_drives_whose_heartbeat_stops_or_whose_bus_falls_silent_are_seen_so(emul
     run_steps(emulated, [None] * 4, 0.3)
     emulated.buses[0].heartbeats_stopped = True
     emulated.buses[3].network.silent = True
+    time.sleep(0.1)  # a heartbeat already on its way still arrives
     silence_ns = time.time_ns()
     before = [dict(master.heartbeats) for master in emulated.masters]
     reports = run_steps(emulated, [None] * 4, 0.5)

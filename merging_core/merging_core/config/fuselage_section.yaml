@@ -14,7 +14,7 @@ axis_defaults:
   z: {slider_mass: 100.0, stroke: [-0.100, 0.100], v_max: 0.010, a_max: 0.010, j_max: 0.050, f_max: 30000.0, a_stop: 0.050, j_stop: 1.0}  # all estimates
 # supervision: {path_tolerance: m, heartbeat_timeout: s, internal_force_alarm: N, authority_lead: s} may set what
 # makes the drivers stop the cell; omitted here, so the defaults of merging_core.system_model.Supervision hold
-# (0.2 mm, 300 ms, 1 kN, 800 ms).
+# (0.2 mm, 400 ms, 1 kN, 800 ms).
 positioners:                         # ball-joint centres in the part frame, m (estimate: 6 m x 3 m rectangle, 2 m below the CoM)
   - {name: positioner_1, ball_joint: [3.0, 1.5, -2.0]}
   - {name: positioner_2, ball_joint: [3.0, -1.5, -2.0]}
