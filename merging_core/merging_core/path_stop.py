@@ -126,12 +126,28 @@ def join_ramp(t0: float, state: tuple[float, float, float], ramp: StopRamp) -> C
     where it does: the gentlest such ramp, its limits scaled up from ramp's until the standstill is reachable
     (a late driver must brake harder to stop at the same point; DESIGN_MARGIN absorbs a few ms of lateness)."""
     tau_end = max(ramp.standstill, state[0])
-    for scale in JOIN_SCALES:
+
+    def attempt(index: int) -> ClockRamp | None:
+        scale = JOIN_SCALES[index]
         try:
             return ruckig_ramp(t0, state, tau_end, (ramp.deceleration * scale, ramp.jerk * scale))
         except ruckig.RuckigError:
-            continue
-    return StopRamp(t0, *RESTING_RAMP)
+            return None
+
+    # the gentlest reachable scale, by bisection: a standstill reachable with some limits is reachable with larger
+    # ones (a linear scan cost up to 240 ruckig calls, ~25 ms per hopeless join, in every drive and driver at once)
+    low, high = 0, len(JOIN_SCALES) - 1
+    best = attempt(high)
+    if best is None:
+        return StopRamp(t0, *RESTING_RAMP)
+    while low < high:
+        middle = (low + high) // 2
+        found = attempt(middle)
+        if found is None:
+            low = middle + 1
+        else:
+            best, high = found, middle
+    return best  # the attempt at index high == low
 
 
 FIELDS = ("positions", "velocities", "accelerations")
