@@ -65,7 +65,7 @@ class Cia402Master:
         self.joint_names = positioner.joint_names
         self.config, self.heartbeat_timeout, self.path_tolerance = config, heartbeat_timeout, path_tolerance
         self.now_ns: Callable[[], int] = now_ns
-        self.units = [profile.AxisUnits(config.increments_per_metre, axis.f_max) for axis in positioner.axes]
+        self.units = profile.axis_units(positioner, config.increments_per_metre)
         self.network = canopen.Network()
         self.nodes = [canopen.RemoteNode(node_id, str(profile.EDS_FILE)) for node_id in node_ids]
         self.lock = threading.Lock()

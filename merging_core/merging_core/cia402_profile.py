@@ -178,6 +178,12 @@ class AxisUnits:
         return per_mille * self.rated_force / 1000.0
 
 
+def axis_units(positioner, increments_per_metre: float) -> list[AxisUnits]:
+    """The x, y, z drive units of a positioner (merging_core.system_model.Positioner): its encoders'
+    increments per metre, and each axis's f_max as the rated force."""
+    return [AxisUnits(increments_per_metre, axis.f_max) for axis in positioner.axes]
+
+
 def encode_table(start_ns: int, times, positions, velocities, accelerations, units: AxisUnits) -> bytes:
     """TRAJECTORY_TABLE of one axis: points at times (n,) s after start_ns, states (n,) m, m/s, m/s^2."""
     scale = units.increments_per_metre

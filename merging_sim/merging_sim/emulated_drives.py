@@ -405,8 +405,3 @@ class EmulatedPositionerDrives:
             table.accelerations[:, None],
             AxisState(np.array([rest]), np.zeros(1), np.zeros(1)),
         )
-
-
-def units_of(positioner, increments_per_metre: float) -> list[profile.AxisUnits]:
-    """The x, y, z drive units of a positioner (rated force: each axis's f_max)."""
-    return [profile.AxisUnits(increments_per_metre, axis.f_max) for axis in positioner.axes]

@@ -34,7 +34,7 @@ from merging_ros.topics import (
 )
 from merging_ros.trajectory_messages import accept_message, authority_grant
 
-from .emulated_drives import EmulatedPositionerDrives, units_of
+from .emulated_drives import EmulatedPositionerDrives
 from .sim_faults import CANOPEN_FAULTS, parse_sim_fault
 from .simulated_cell import CellSample, SimulatedCell
 
@@ -137,7 +137,7 @@ class PartSimNode(Node):
             raise ValueError(f"can_channels {channels}: expected one per positioner ({len(self.names)})")
         buses = []
         for index, (positioner, node_ids) in enumerate(zip(self.model.positioners, config.node_ids, strict=True)):
-            units = units_of(positioner, config.increments_per_metre)
+            units = cia402_profile.axis_units(positioner, config.increments_per_metre)
             bus = EmulatedPositionerDrives(index, node_ids, units, config, self.epoch_ns)
             bus.connect(interface, channels[index])
             buses.append(bus)

@@ -16,7 +16,7 @@ from merging_core.path_stop import StopRamp
 from merging_core.planner import MergeSpec, plan_merge
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
-from merging_sim.emulated_drives import EmulatedPositionerDrives, units_of
+from merging_sim.emulated_drives import EmulatedPositionerDrives
 from merging_sim.simulated_cell import SimulatedCell
 
 LOOP = 0.01  # s, the simulation loop's period
@@ -33,7 +33,7 @@ class EmulatedCell:
         self.buses, self.masters = [], []
         for index, (positioner, node_ids) in enumerate(zip(model.positioners, config.node_ids, strict=True)):
             bus = EmulatedPositionerDrives(
-                index, node_ids, units_of(positioner, config.increments_per_metre), config, self.epoch_ns
+                index, node_ids, profile.axis_units(positioner, config.increments_per_metre), config, self.epoch_ns
             )
             bus.connect("virtual", f"{channel}{index}")
             master = Cia402Master(positioner, node_ids, config, 0.3, 2e-4, time.time_ns)
