@@ -2,6 +2,7 @@
 and cancel ending in a path-consistent stop.
 A machine that holds a driver off for longer than the heartbeat timeout stops a merge: see tests/conftest.py."""
 
+import signal
 import time
 
 import numpy as np
@@ -148,6 +149,30 @@ def test_a_second_execution_during_a_merge_is_refused_busy_and_the_first_finishe
     result = first.result().result
     assert result.error_code == ExecuteMerge.Result.SUCCESSFUL, result.error_string
     assert result.position_error < 1e-4 and result.orientation_error < np.radians(0.001)
+
+
+def test_a_driver_not_ready_before_the_start_stops_the_cell_before_anything_moves(cell):
+    """positioner_2's driver is held off (SIGSTOP) from before the plan until after its start: it never takes its
+    trajectory in time, so its drives never get authority; its peers see no authority taken 250 ms before the start
+    and stop the cell there. Nothing moves (its drives hold while the others would have driven into the part)."""
+    merge, _ = move_from_here(cell, 0.01)
+    before = cell.part_pose.position.copy()
+    cell.peak_internal_force = 0.0
+    driver = cell.system.node("driver_positioner_2").process
+    driver.send_signal(signal.SIGSTOP)
+    try:
+        result = cell.on_spin_thread(send(cell, ExecuteMerge.Goal(request=merge), []).get_result_async)
+        time.sleep(1.5)  # longer than the planner's start delay
+    finally:
+        driver.send_signal(signal.SIGCONT)
+    cell.wait_until(result.done, 30.0, "the stopped merge's result")
+    outcome = result.result().result
+    assert outcome.error_code == ExecuteMerge.Result.STOPPED, outcome.error_string
+    assert "not ready 250 ms before the start" in outcome.error_string, outcome.error_string
+    assert "positioner_2's driver" in outcome.error_string
+    time.sleep(0.5)
+    assert np.linalg.norm(cell.part_pose.position - before) < 5e-6
+    assert cell.peak_internal_force < 100.0
 
 
 def test_the_goal_tolerance_of_the_goal_is_honoured(cell):

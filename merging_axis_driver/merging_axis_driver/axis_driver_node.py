@@ -21,6 +21,7 @@ from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError
 from merging_core.movement_authority import AUTHORITY_MARGIN, SAME_TRAJECTORY, AuthorityGrant, authority_start_ns
 from merging_core.path_stop import (
+    STOP_GRID_NS,
     STOP_LEAD,
     StopCommand,
     StoppingClock,
@@ -61,6 +62,7 @@ CONNECTION_CHECK = 0.1  # s between looks, at start-up, for the drives' node on 
 BACKENDS = ("sim", "cia402")
 REACHABLE = 0.1  # s: cia402 drives whose reports are older than this cannot be told to stop
 DEADLINE_GRACE = 2  # loop periods a driver just out of a stall waits for a peer's queued commands
+EARLY_STOPS_KEPT = 8  # stops heard before this driver accepted its trajectory, kept for it
 
 PARAMETERS = (
     NodeParameter("positioner", "positioner_1", "the positioner this driver drives (its namespace is <cell>/<it>)"),
@@ -96,6 +98,9 @@ class AxisDriverNode(Node):
         self.clock = StoppingClock()
         self.authority = None  # (ramp start ns, StopRamp): the newest authority designed
         self.heard_stops = collections.deque()  # StopCommands heard, not yet adopted (executor thread appends)
+        # stops heard while this driver held no trajectory: a stop of the next one, announced while its drives loaded
+        self.early_stops = collections.deque(maxlen=EARLY_STOPS_KEPT)
+        self.armed = False  # whether the drives and every peer took authority over the trajectory before its start
         self.drive_state = None  # the drives' newest report (JointTrajectoryControllerState), replaced whole
         self.peer_commands = {}  # positioner -> (stamp s, its newest DriveCommand)
         self.speed_scaling = 1.0  # the trajectory clock's rate at the last control step
@@ -279,7 +284,7 @@ class AxisDriverNode(Node):
         forwarded.header = msg.header
         forwarded.header.stamp = time_msg(round(trajectory.start_time * 1e9) + self.epoch_ns)
         with self.lock:
-            self.clock, self.authority, self.trajectory = StoppingClock(), None, trajectory
+            self.clock, self.authority, self.trajectory, self.armed = StoppingClock(), None, trajectory, False
             if self.master is None:
                 self.drive_trajectory_publisher.publish(forwarded)
             self.status = (DriverStatus.FOLLOWING, f"trajectory of {trajectory.times[-1]:.3f} s accepted")
@@ -300,8 +305,12 @@ class AxisDriverNode(Node):
         """Adopt what was heard since the last step; a request becomes a stop this driver designs and announces."""
         heard = [self.heard_stops.popleft() for _ in range(len(self.heard_stops))]
         if self.trajectory is None:
+            self.early_stops.extend(command for command in heard if command.ramp is not None)
             return
-        for command in heard:
+        start = self.trajectory.start_time
+        early = [command for command in self.early_stops if command.ramp.start >= start - STOP_GRID_NS * 1e-9]
+        self.early_stops.clear()
+        for command in early + heard:
             if command.ramp is None:
                 self._request_stop(now, clock_now, f"{command.origin}: {command.reason}")
             elif self.clock.adopt(command, now):
@@ -383,12 +392,20 @@ class AxisDriverNode(Node):
             feed_silence = clock.silence(DRIVE_FEED, seconds(state.header.stamp, self.epoch_ns), now)
         self.longest_silence = max([*peer_silence.values(), feed_silence or 0.0])
         trajectory = self.trajectory
-        # Supervision guards the motion: it is armed from the trajectory's common start, before which all axes hold.
-        if trajectory is None or self.clock.command is not None or now < trajectory.start_time or state is None:
+        if trajectory is None or self.clock.command is not None or state is None:
             return
         lost = self._lost_peer(peer_silence, trajectory, now)
         if lost is not None:
             self._announce_stop(now, *lost)  # stop where the lost driver's drives stop
+            return
+        if not self.armed and now >= trajectory.start_time - AUTHORITY_MARGIN:
+            unarmed = self._unarmed(trajectory)
+            if unarmed is not None:
+                self._request_stop(now, clock_now, unarmed, AUTHORITY_MARGIN)  # at the start: nothing moves
+                return
+            self.armed = True
+        # The drives' supervision guards the motion: from the trajectory's common start, before which all axes hold.
+        if now < trajectory.start_time:
             return
         if self.master is not None and self._supervise_bus(now, clock_now, feed_silence):
             return
@@ -404,6 +421,25 @@ class AxisDriverNode(Node):
         )
         if reason is not None:
             self._request_stop(now, clock_now, reason)
+
+    def _unarmed(self, trajectory) -> str | None:
+        """Why the cell is not ready AUTHORITY_MARGIN before trajectory's start: drives of this positioner that have
+        not acknowledged an authority over it (cia402), peers whose trajectory shares its start but whose drivers
+        grant no authority over it (rejected, still loading, never received). None when all are ready."""
+        waiting = [] if self.master is None else self.master.unarmed()
+        for peer, held in self.peer_trajectories.items():
+            if held.start_time != trajectory.start_time:
+                continue
+            msg = self.peer_commands.get(peer, (None, None))[1]
+            granting = msg is not None and (msg.stopping or msg.path_deceleration > 0.0)
+            if not granting or abs(seconds(msg.trajectory_start, self.epoch_ns) - held.start_time) > SAME_TRAJECTORY:
+                waiting.append(f"{peer}'s driver")
+        if not waiting:
+            return None
+        return (
+            f"not ready {AUTHORITY_MARGIN * 1e3:.0f} ms before the start: no authority taken over the trajectory by "
+            + ", ".join(waiting)
+        )
 
     def _supervise_bus(self, now: float, clock_now, feed_silence: float) -> bool:
         """cia402: a drive's emergency, fault or following-error bit, or its heartbeat missing, stops the cell; drives

@@ -338,6 +338,16 @@ class Cia402Master:
                 )
         return None
 
+    def unarmed(self) -> list[str]:
+        """The drives (named for the log) that have not acknowledged any authority granted over the loaded
+        trajectory."""
+        with self.lock:
+            return [
+                f"drive {node.id} ({name})"
+                for k, (node, name) in enumerate(zip(self.nodes, self.joint_names, strict=True))
+                if self.held.get(k) not in self.sent_ramps
+            ]
+
     def held_ramp(self) -> StopRamp | None:
         """The earliest authority ramp the three drives acknowledged holding (None before any)."""
         with self.lock:

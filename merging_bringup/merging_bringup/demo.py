@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import signal
 import sys
 import threading
@@ -37,6 +38,7 @@ from .report import write_report
 MISALIGNMENT_MM = (20.0, -15.0, 10.0)
 MISALIGNMENT_DEG = (0.3, -0.2, 0.25)
 SETTLE_TIME = 2.0  # s after the planned end
+ROS_LOG_LINE = re.compile(r"^\[(\w+)\] \[([0-9.]+)\] (.*)$")  # rcutils' default console format: [LEVEL] [stamp] ...
 
 
 def merge_request(profile: str, standoff: float, creep_speed: float) -> PlanMerge.Request:
@@ -63,6 +65,17 @@ def run_injections(system: System, injections: list[Injection], elapsed: float, 
                 threading.Timer(injection.duration, process.send_signal, (signal.SIGCONT,)).start()
             done.add(key)
             print(f"\ninjected {key} at t = {elapsed:.2f} s")
+
+
+def log_warnings(log_dir: Path, limit: int = 16) -> list[str]:
+    """The nodes' warnings and errors, in time order, as 'process: line' (the newest limit of them)."""
+    found = []
+    for log in sorted(log_dir.glob("*.log")):
+        for line in log.read_text(errors="replace").splitlines():
+            match = ROS_LOG_LINE.match(line)
+            if match and match.group(1) in ("WARN", "ERROR", "FATAL"):
+                found.append((float(match.group(2)), f"{log.stem}: {match.group(1)} {match.group(3)}"))
+    return [line for _, line in sorted(found)[-limit:]]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -128,7 +141,7 @@ def execute_and_watch(
     stop = client.path_stop
     if stop is not None:
         print(f"coordinated stop at t = {seconds(stop.header.stamp) - start:.3f} s by {stop.origin}: {stop.reason}")
-    expect_stop = any(i.stops_the_merge for i in injections)
+    expect_stop = any(i.stops_the_merge(system.model.supervision.heartbeat_timeout) for i in injections)
     return 0 if (stop is not None if expect_stop else within and stop is None) else 1
 
 
@@ -185,6 +198,8 @@ def main(argv: list[str] | None = None) -> int:
     if "recorder" in killed:
         recover(system.bag_directory)
         print("recorder was killed: bag recovered with merging-bag-recover")
+    if outcome != 0:
+        print("the nodes' warnings and errors:\n" + "\n".join(f"  {line}" for line in log_warnings(log_dir)))
     report = write_report(system.bag_directory, args.config)
     print(f"bag:    {system.bag_directory}" + (" (CAN logs in can/)" if args.backend == "cia402" else ""))
     print(f"report: {report}")

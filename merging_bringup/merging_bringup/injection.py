@@ -8,7 +8,7 @@
   drive_fault:<joint>@<t>      cia402: the axis's drive faults (EMCY, statusword fault bit) with a controlled stop
   drive_heartbeat:<positioner>@<t>  cia402: the positioner's drives stop their heartbeats (and keep working)
   bus_silence:<positioner>@<t> cia402: the positioner's CAN bus falls silent (nothing in, nothing out)
-t in s after the common motion start.
+t in s after the common motion start (negative: before it, once the plan is verified).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from merging_sim.sim_faults import AXIS_FAULTS, BUS_FAULTS
 
 INJECTION = re.compile(
-    r"^(stall|lag|kill|silence|pause|drive_fault|drive_heartbeat|bus_silence):([a-z0-9_]+)@([0-9.]+)s?(?::([0-9.]+)s?)?$"
+    r"^(stall|lag|kill|silence|pause|drive_fault|drive_heartbeat|bus_silence):([a-z0-9_]+)@(-?[0-9.]+)s?(?::([0-9.]+)s?)?$"
 )
 PROCESS_FAULTS = ("kill", "silence", "pause")
 
@@ -31,11 +31,10 @@ class Injection:
     time: float
     duration: float = 0.0  # s, of a pause
 
-    @property
-    def stops_the_merge(self) -> bool:
+    def stops_the_merge(self, heartbeat_timeout: float) -> bool:
         """Whether the safe reaction is a coordinated stop (the merge cannot go on) rather than completion."""
         if self.kind == "pause":
-            return False  # a pause shorter than the heartbeat timeout changes nothing in the motion
+            return self.duration > heartbeat_timeout  # a shorter pause changes nothing in the motion
         return (
             self.kind in (*AXIS_FAULTS, *BUS_FAULTS) or self.target.startswith("driver_") or self.target == "part_sim"
         )

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 AXIS_FAULTS = ("stall", "lag", "drive_fault")
 BUS_FAULTS = ("drive_heartbeat", "bus_silence")
 CANOPEN_FAULTS = ("drive_fault", *BUS_FAULTS)  # faults of the cia402 backend's drives and buses only
-FAULT = re.compile(r"^([a-z_]+):([a-z0-9_]+)@([0-9.]+)s?$")
+FAULT = re.compile(r"^([a-z_]+):([a-z0-9_]+)@(-?[0-9.]+)s?$")
 
 
 @dataclass(frozen=True)

@@ -89,10 +89,13 @@ class SimulatedDrive:
         if trajectory is None or abs(grant.trajectory_start - trajectory.start_time) > SAME_TRAJECTORY:
             self.refused = "a grant for a trajectory this drive does not hold"
             return
-        if grant.stopping:
+        if self.clock.ramp is None and now > trajectory.start_time:
+            # it never moved: a stop changes nothing, an authority would start it alone off its peers' path
+            self.refused = (
+                f"first {'stop' if grant.stopping else 'authority'} heard after the trajectory's start: holding"
+            )
+        elif grant.stopping:
             self.clock.adopt(StopCommand(grant.ramp, grant.origin, grant.reason), now)
-        elif self.clock.ramp is None and now > trajectory.start_time:
-            self.refused = "first authority heard after the trajectory's start: holding"
         elif not self.clock.extend(grant.ramp, now, trajectory.start_time):
             self.refused = "authority extended after its ramp began: finishing it"
 

@@ -91,6 +91,9 @@ def test_grants_for_another_trajectory_or_after_the_start_move_nothing():
     assert drive.refused == "a grant for a trajectory this drive does not hold"
     drive.grant(AuthorityGrant(START, StopRamp(START + 5.0, 5.0, 100.0), False), START + 0.2)
     assert "after the trajectory's start" in drive.refused
+    # nor does a stop: the drive never moved, and joining the stop from the trajectory's clock would jump along it
+    drive.grant(AuthorityGrant(START, StopRamp(START + 0.1, 5.0, 100.0), True, "peer", "not ready"), START + 0.3)
+    assert drive.refused == "first stop heard after the trajectory's start: holding"
     position = drive.demand(START + np.array([0.5, 1.0]))[0]
     assert np.all(position == 0.0)
 
