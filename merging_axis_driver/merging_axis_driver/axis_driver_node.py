@@ -466,6 +466,9 @@ class AxisDriverNode(Node):
             if held is not None:
                 self._announce_stop(now, held, reason + ": they stop on the authority they acknowledged")
                 return True
+        elif reason is None and (lagging := self._lagging_authority(now)) is not None:
+            self._announce_stop(now, *lagging)
+            return True
         elif missing and reason is None:
             name, silence = max(missing.items(), key=lambda item: item[1])
             reason = (
@@ -477,6 +480,18 @@ class AxisDriverNode(Node):
         # drives that still follow the path stop later, so that every peer hears the stop before it begins
         self._request_stop(now, clock_now, reason, AUTHORITY_MARGIN if on_path else STOP_LEAD)
         return True
+
+    def _lagging_authority(self, now: float) -> tuple[StopRamp, str] | None:
+        """cia402: a drive that will finish its authority within AUTHORITY_MARGIN of now although this driver has
+        granted it a later one (its extensions were not taken), and the ramp it follows; None when all keep up."""
+        held = self.master.held_ramp()
+        granted = self.clock.ramp
+        if held is None or granted is None or granted.start <= held.start or held.start - now >= AUTHORITY_MARGIN:
+            return None
+        return held, (
+            f"drives of {self.positioner} hold an authority whose ramp begins in {(held.start - now) * 1e3:.0f} ms "
+            f"although one {(granted.start - held.start) * 1e3:.0f} ms later was granted: they stop on it"
+        )
 
     def _lost_peer(self, peer_silence: dict[str, float], trajectory, now: float) -> tuple[StopRamp, str] | None:
         """A peer driver whose drives are about to finish their authority over this trajectory, and why: its
