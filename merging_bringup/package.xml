@@ -14,6 +14,9 @@
   <exec_depend>merging_planner_node</exec_depend>
   <exec_depend>merging_axis_driver</exec_depend>
   <exec_depend>merging_sim</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -1,10 +1,34 @@
 """Assertions on recorded bags shared by the system tests."""
 
+import json
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
+from mcap.reader import make_reader
 from scipy.spatial.transform import Rotation
 
 from merging_bringup.report import executed_plan, planned_axis_values, reference_peaks
 from merging_core.dynamics import axis_forces
+
+
+def assert_strict_mcap(bag: Path) -> None:
+    """The bag's MCAP passes pymcap-cli doctor (a reader independent of the mcap package) with no error or warning,
+    and every chunk's CRC checks."""
+    mcap_path = next(bag.glob("*.mcap"))
+    doctor = Path(sys.executable).parent / "pymcap-cli"
+    run = subprocess.run(
+        [str(doctor), "doctor", "--format", "jsonl", str(mcap_path)], capture_output=True, text=True, timeout=120
+    )
+    records = [json.loads(line) for line in run.stdout.splitlines() if line.startswith("{")]
+    findings = [r for r in records if r["type"] == "finding" and r["severity"] in ("error", "warning")]
+    summary = [r for r in records if r["type"] == "summary"]
+    assert run.returncode == 0 and not findings and summary and summary[0]["complete"], run.stdout + run.stderr
+    with mcap_path.open("rb") as stream:
+        reader = make_reader(stream, validate_crcs=True)
+        count = sum(1 for _ in reader.iter_messages())
+    assert count == summary[0]["messages"] == reader.get_summary().statistics.message_count
 
 
 def assert_reference_within_limits(recording, model):

@@ -17,7 +17,12 @@ from merging_bringup.report import executed_plan
 from merging_core import cia402_profile as profile
 from merging_core.system_model import default_model_path, load_model
 from merging_ros.conversions import seconds
-from tests.bag_checks import assert_reference_within_limits, dynamic_force_deviation, newton_residual
+from tests.bag_checks import (
+    assert_reference_within_limits,
+    assert_strict_mcap,
+    dynamic_force_deviation,
+    newton_residual,
+)
 
 pytestmark = pytest.mark.system
 
@@ -69,6 +74,7 @@ def test_a_merge_through_canopen_ends_at_the_target_and_every_process_exits_clea
     recording = read_recording(bag)
     assert_reference_within_limits(recording, model)
     assert np.abs(np.array(recording.internal_force)).max() <= 100.0
+    assert_strict_mcap(bag)
 
 
 @pytest.mark.parametrize(

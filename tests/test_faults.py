@@ -13,7 +13,7 @@ from rosbags.typesys import Stores, get_typestore
 from merging_bringup.bag_reader import read_recording
 from merging_bringup.report import lost_messages, stop_metrics
 from merging_core.system_model import default_model_path, load_model
-from tests.bag_checks import assert_reference_within_limits, peak_internal_force
+from tests.bag_checks import assert_reference_within_limits, assert_strict_mcap, peak_internal_force
 
 pytestmark = pytest.mark.system
 
@@ -81,7 +81,9 @@ def test_fault_ends_in_a_coordinated_stop_within_limits(tmp_path, fault):
     lost = lost_messages(recording)
     assert all(count == 0 for count in lost.values()), lost
     assert_reference_within_limits(recording, model)
-    assert "COORDINATED STOP" in (bag / "report.md").read_text()
+    report = (bag / "report.md").read_text()
+    assert "COORDINATED STOP" in report
+    assert "axis_driver | positioner_" in report and "| ERROR |" in report  # the drivers' diagnostics saw the stop
 
 
 @pytest.mark.parametrize("fault", COMPLETES)
@@ -98,6 +100,7 @@ def test_planner_or_recorder_loss_or_a_short_pause_does_not_stop_the_merge(tmp_p
             count = sum(1 for connection, _, raw in reader.messages() if reader.deserialize(raw, connection.msgtype))
         assert count > 1000  # everything up to the last complete chunk, before the kill at 3 s
         assert np.max(recording.part_time) - np.min(recording.part_time) > 2.0
+        assert_strict_mcap(bag)  # the recovered bag
 
 
 @pytest.mark.parametrize("fault", sorted(CIA402_STOPS))

@@ -1,9 +1,11 @@
 """The whole cell in simulation, as `make demo` runs it: separate node processes, a merge from the measured pose,
-the bag read back by two independent readers (rosbags, mcap-ros2-support), clean exits.
+the bag read back by three independent readers (rosbags, mcap-ros2-support, pymcap-cli doctor), clean exits.
 A machine that holds a driver off for longer than the heartbeat timeout stops a merge: see tests/conftest.py."""
 
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -16,10 +18,15 @@ from rosbags.typesys import Stores, get_typestore
 from scipy.spatial.transform import Rotation
 
 from merging_bringup.bag_reader import read_recording
-from merging_bringup.report import executed_plan, planned_axis_values
+from merging_bringup.report import executed_plan, planned_axis_values, write_report
 from merging_core.system_model import default_model_path, load_model
 from merging_ros.conversions import seconds
-from tests.bag_checks import assert_reference_within_limits, dynamic_force_deviation, newton_residual
+from tests.bag_checks import (
+    assert_reference_within_limits,
+    assert_strict_mcap,
+    dynamic_force_deviation,
+    newton_residual,
+)
 
 pytestmark = pytest.mark.system
 
@@ -73,6 +80,75 @@ def test_bag_is_read_by_rosbags_with_every_topic_decodable(merge_run):
     assert set(counts) >= EXPECTED_TOPICS
     listed = {t["topic_metadata"]["name"]: t["message_count"] for t in metadata["topics_with_message_count"]}
     assert all(listed[topic] == count for topic, count in counts.items())
+
+
+def test_bag_passes_the_strict_mcap_doctor(merge_run):
+    assert_strict_mcap(merge_run[1])
+
+
+def test_the_bag_shows_the_cell_in_3d_and_every_node_reports_its_diagnostics(merge_run):
+    """/tf, /tf_static and the markers as rosbags' standard Jazzy types decode them (the definitions and hashes are
+    the originals); /tf holds what was measured, at the stamps it was measured; every node reports OK at ~1 Hz."""
+    _, bag = merge_run
+    model = load_model(default_model_path())
+    names = [p.name for p in model.positioners]
+    poses, joints, tf, static, markers, diagnostics = {}, {}, [], [], [], {}
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        for connection, _, raw in reader.messages():
+            msg = reader.deserialize(raw, connection.msgtype)
+            if connection.topic == "/part/pose":
+                poses[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = msg.pose.position
+            elif connection.topic.endswith("/joint_states"):
+                stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+                joints[(connection.topic.split("/")[1], stamp)] = np.array(msg.position)
+            elif connection.topic == "/tf":
+                tf += msg.transforms
+            elif connection.topic == "/tf_static":
+                static += msg.transforms
+            elif connection.topic == "/cell/markers":
+                markers += msg.markers
+            elif connection.topic == "/diagnostics":
+                stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+                for status in msg.status:
+                    diagnostics.setdefault(status.name, []).append((stamp, status.level))
+    checked = {"part": 0, "tip": 0, "not recorded": 0}  # a measurement heard before the recorder subscribed
+    for t in tf:
+        stamp, moved = (t.header.stamp.sec, t.header.stamp.nanosec), t.transform.translation
+        translation = np.array([moved.x, moved.y, moved.z])
+        assert t.header.frame_id == "world"
+        name = t.child_frame_id.removesuffix("_tip")
+        if t.child_frame_id == "part" and stamp in poses:
+            p = poses[stamp]
+            np.testing.assert_allclose(translation, [p.x, p.y, p.z], rtol=0, atol=1e-12)
+            checked["part"] += 1
+        elif t.child_frame_id != "part" and (name, stamp) in joints:
+            expected = model.axis_bases[names.index(name)] + joints[(name, stamp)]
+            np.testing.assert_allclose(translation, expected, rtol=0, atol=1e-12)
+            checked["tip"] += 1
+        else:
+            checked["not recorded"] += 1
+    assert checked["part"] > 100 and checked["tip"] > 400 and checked["not recorded"] < 0.05 * len(tf), checked
+    assert {t.child_frame_id: t.header.frame_id for t in static} == {f"{n}_ball_joint": "part" for n in names}
+    for t in static:
+        ball = model.positioners[names.index(t.child_frame_id.removesuffix("_ball_joint"))].ball_joint
+        np.testing.assert_allclose(
+            [t.transform.translation.x, t.transform.translation.y, t.transform.translation.z], ball
+        )
+    shown = {(m.ns, m.id, m.header.frame_id) for m in markers}
+    assert ("part", 0, "part") in shown and all(m.frame_locked for m in markers)
+    assert {(ns, frame) for ns, _, frame in shown} >= {("ball_joints", "part")} | {
+        ("positioners", f"{n}_tip") for n in names
+    }
+    components = {"/merging_planner", "/part_sim", *(f"/{n}/axis_driver" for n in names)}
+    assert set(diagnostics) >= components, set(diagnostics)
+    event = executed_plan(read_recording(bag))
+    start = seconds(event.plan.start_time)
+    end = start + event.plan.alignment_duration + event.plan.docking_duration + 0.5  # then the cell shuts down
+    for name in components:
+        during = [level for stamp, level in diagnostics[name] if start <= stamp < end]
+        assert len(during) >= 0.8 * (end - start) and all(level == 0 for level in during), (name, during)
+    report = (bag / "report.md").read_text()
+    assert "## Diagnostics" in report and all(f"| {name} |" in report for name in components)
 
 
 def test_bag_is_read_by_mcap_ros2_and_the_motion_is_right(merge_run):
@@ -133,3 +209,49 @@ def test_the_simulated_forces_obey_newton_and_follow_the_plan(request, run, conf
     assert newton_residual(recording, model) < 1.0
     deviation, peak = dynamic_force_deviation(recording, model)
     assert deviation < 0.1 * peak, (deviation, peak)
+
+
+LIVE_TOPICS = {"/rosout", "/parameter_events"}  # the replay's recorder also hears the live nodes on these
+
+
+def raw_messages(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
+    """topic -> (log time ns, CDR bytes) in log-time order."""
+    messages = {}
+    with next(bag.glob("*.mcap")).open("rb") as stream:
+        for _, channel, message in make_reader(stream).iter_messages(log_time_order=True):
+            messages.setdefault(channel.topic, []).append((message.log_time, message.data))
+    return messages
+
+
+def test_a_replayed_bag_recorded_again_is_the_same_bag_and_its_report_is_written(merge_run, tmp_path):
+    """merging-bag-play at rate 1 while a recorder records: every message of every topic again, byte for byte, at
+    its recorded time within 5 ms (99 %), and merging-report works on the recording of the replay."""
+    _, bag = merge_run
+    recorder = subprocess.Popen(
+        ["recorder_node", "--ros-args", "-p", f"bag_root:={tmp_path}", "-p", "run_name:=replay"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        assert "recording into" in recorder.stdout.readline()
+        play = subprocess.run(
+            ["merging-bag-play", str(bag), "--delay", "6"], capture_output=True, text=True, timeout=120
+        )
+        assert play.returncode == 0, play.stdout + play.stderr
+        time.sleep(1.0)
+    finally:
+        recorder.send_signal(signal.SIGINT)
+        recorder.wait(20)
+    assert recorder.returncode == 0
+    original, replayed = raw_messages(bag), raw_messages(tmp_path / "replay")
+    topics = set(original) - LIVE_TOPICS
+    assert set(replayed) - LIVE_TOPICS == topics
+    offsets = []
+    for topic in sorted(topics):
+        assert [data for _, data in replayed[topic]] == [data for _, data in original[topic]], topic
+        offsets += [new - old for (new, _), (old, _) in zip(replayed[topic], original[topic], strict=True)]
+    deviation = np.abs(np.array(offsets) - np.median(offsets)) * 1e-9
+    assert np.percentile(deviation, 99) <= 0.005, (np.percentile(deviation, [50, 99, 100]), len(offsets))
+    report = write_report(tmp_path / "replay").read_text()
+    assert "## Result" in report and "final position error" in report

@@ -9,6 +9,7 @@ drives over CANopen (merging_axis_driver.cia402_master), with drive/command stil
 from __future__ import annotations
 
 import collections
+import math
 import threading
 import time
 
@@ -35,10 +36,12 @@ from merging_core.watchdog_clock import WatchdogClock
 from merging_interfaces.msg import DriveCommand, DriverStatus, JointTrajectoryControllerState
 from merging_interfaces.msg import PathStop as PathStopMsg
 from merging_ros.conversions import clock_epoch_ns, seconds, time_msg
+from merging_ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter
 from merging_ros.node_runner import PeriodicLoop, run_node
 from merging_ros.parameters import NodeParameter, declare_parameters
 from merging_ros.topics import (
     CONTROLLER_STATE_TOPIC,
+    DIAGNOSTICS_TOPIC,
     DRIVE_COMMAND_TOPIC,
     DRIVE_STATE_TOPIC,
     DRIVE_TRAJECTORY_TOPIC,
@@ -61,7 +64,16 @@ DRIVE_FEED = "drive feed"  # the watched signal of this driver's own drives
 CONNECTION_CHECK = 0.1  # s between looks, at start-up, for the drives' node on the command topics
 BACKENDS = ("sim", "cia402")
 REACHABLE = 0.1  # s: cia402 drives whose reports are older than this cannot be told to stop
+STATE_NAMES = {
+    DriverStatus.IDLE: "IDLE",
+    DriverStatus.FOLLOWING: "FOLLOWING",
+    DriverStatus.STOPPING: "STOPPING",
+    DriverStatus.HOLDING: "HOLDING",
+}
 DEADLINE_GRACE = 2  # loop periods a driver just out of a stall waits for a peer's queued commands
+# s before a trajectory's start by which every driver grants authority over it: a peer's command stamped later that
+# grants none means it is not ready (the stop then begins about at the start, AUTHORITY_MARGIN after the verdict)
+ARMING_DEADLINE = 0.3
 EARLY_STOPS_KEPT = 8  # stops heard before this driver accepted its trajectory, kept for it
 
 PARAMETERS = (
@@ -147,6 +159,9 @@ class AxisDriverNode(Node):
                     self._peer_trajectory_callback(positioner),
                     TRAJECTORY_WATCH_QOS,
                 )
+        self.backend = parameters.backend
+        diagnostics_topic = cell_name(self.get_namespace(), DIAGNOSTICS_TOPIC)
+        self.diagnostics = DiagnosticsReporter(self, self.positioner, diagnostics_topic)
         self.loop = PeriodicLoop(self, self.period, self._control_step, int(parameters.realtime_priority))
         self.loop.start()
         self.get_logger().info(f"ready: {self.positioner} at {1.0 / self.period:.0f} Hz")
@@ -398,12 +413,14 @@ class AxisDriverNode(Node):
         if lost is not None:
             self._announce_stop(now, *lost)  # stop where the lost driver's drives stop
             return
-        if not self.armed and now >= trajectory.start_time - AUTHORITY_MARGIN:
-            unarmed = self._unarmed(trajectory)
-            if unarmed is not None:
-                self._request_stop(now, clock_now, unarmed, AUTHORITY_MARGIN)  # at the start: nothing moves
+        # just out of a stall of its own, this driver may not have taken its peers' newer commands yet: it waits
+        stalled = self.watchdog_clock.stalled_within(now, DEADLINE_GRACE * self.period)
+        if not self.armed and now >= trajectory.start_time - ARMING_DEADLINE and not stalled:
+            verdict = self._readiness(trajectory, peer_silence)
+            if isinstance(verdict, str):
+                self._request_stop(now, clock_now, verdict, AUTHORITY_MARGIN)  # about at the start: nothing moves
                 return
-            self.armed = True
+            self.armed = verdict
         # The drives' supervision guards the motion: from the trajectory's common start, before which all axes hold.
         if now < trajectory.start_time:
             return
@@ -422,24 +439,32 @@ class AxisDriverNode(Node):
         if reason is not None:
             self._request_stop(now, clock_now, reason)
 
-    def _unarmed(self, trajectory) -> str | None:
-        """Why the cell is not ready AUTHORITY_MARGIN before trajectory's start: drives of this positioner that have
-        not acknowledged an authority over it (cia402), peers whose trajectory shares its start but whose drivers
-        grant no authority over it (rejected, still loading, never received). None when all are ready."""
+    def _readiness(self, trajectory, peer_silence: dict[str, float]) -> bool | str:
+        """From ARMING_DEADLINE before trajectory's start: True when this positioner's drives acknowledged an
+        authority over it (cia402) and every peer whose trajectory shares its start grants one; why not, when a
+        drive has not, or a peer's command stamped after the deadline grants none (it rejected the trajectory, is
+        still loading it or never received it) or the peer is silent beyond the heartbeat timeout; False while a
+        peer's newest command predates the deadline (its newer ones are on their way)."""
+        deadline = trajectory.start_time - ARMING_DEADLINE
         waiting = [] if self.master is None else self.master.unarmed()
+        undecided = False
         for peer, held in self.peer_trajectories.items():
             if held.start_time != trajectory.start_time:
                 continue
-            msg = self.peer_commands.get(peer, (None, None))[1]
+            stamp, msg = self.peer_commands.get(peer, (-math.inf, None))
             granting = msg is not None and (msg.stopping or msg.path_deceleration > 0.0)
-            if not granting or abs(seconds(msg.trajectory_start, self.epoch_ns) - held.start_time) > SAME_TRAJECTORY:
+            if granting and abs(seconds(msg.trajectory_start, self.epoch_ns) - held.start_time) <= SAME_TRAJECTORY:
+                continue
+            if stamp >= deadline or peer_silence.get(peer, math.inf) > self.limits.heartbeat_timeout:
                 waiting.append(f"{peer}'s driver")
-        if not waiting:
-            return None
-        return (
-            f"not ready {AUTHORITY_MARGIN * 1e3:.0f} ms before the start: no authority taken over the trajectory by "
-            + ", ".join(waiting)
-        )
+            else:
+                undecided = True
+        if waiting:
+            return (
+                f"not ready {ARMING_DEADLINE * 1e3:.0f} ms before the start: no authority taken over the trajectory "
+                "by " + ", ".join(waiting)
+            )
+        return not undecided
 
     def _supervise_bus(self, now: float, clock_now, feed_silence: float) -> bool:
         """cia402: a drive's emergency, fault or following-error bit, or its heartbeat missing, stops the cell; drives
@@ -557,6 +582,35 @@ class AxisDriverNode(Node):
         trajectory = self.trajectory
         status.trajectory_time = -1.0 if trajectory is None else now - trajectory.start_time
         self.status_publisher.publish(status)
+        self._report_diagnostics(status)
+
+    def _report_diagnostics(self, status: DriverStatus) -> None:
+        """ERROR while a coordinated stop runs or when the drives were not brought up; WARN when holding after a
+        stop, after a rejected trajectory or with less than half the heartbeat timeout left; else OK."""
+        margin = self.limits.heartbeat_timeout - status.longest_silence
+        level = {DriverStatus.STOPPING: ERROR, DriverStatus.HOLDING: WARN}.get(status.state, OK)
+        message = f"{STATE_NAMES[status.state]}: {status.message}"
+        if "not brought up" in status.message:
+            level = ERROR
+        elif level == OK and "rejected" in status.message:
+            level = WARN
+        if margin < 0.5 * self.limits.heartbeat_timeout:
+            level = max(level, WARN)
+            message += f"; heartbeat margin {margin * 1e3:.0f} ms"
+        state = self.drive_state
+        following_error = 0.0 if state is None else float(np.abs(state.error.positions).max(initial=0.0))
+        self.diagnostics.update(
+            level,
+            message,
+            {
+                "backend": self.backend,
+                "state": STATE_NAMES[status.state],
+                "heartbeat_margin_s": f"{margin:.3f}",
+                "following_error_m": f"{following_error:.3e}",
+                "loop_overruns": self.loop.overruns,
+                "trajectory_time_s": f"{status.trajectory_time:.3f}",
+            },
+        )
 
     def destroy_node(self):
         self.loop.stop()

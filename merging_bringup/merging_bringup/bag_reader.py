@@ -9,9 +9,11 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from merging_ros.conversions import seconds
+from merging_ros.diagnostics import level_value
 from merging_ros.topics import (
     BALL_JOINT_FORCES_TOPIC,
     CONTROLLER_STATE_TOPIC,
+    DIAGNOSTICS_TOPIC,
     DRIVE_COMMAND_TOPIC,
     DRIVER_STATUS_TOPIC,
     JOINT_STATES_TOPIC,
@@ -48,6 +50,8 @@ class MergeRecording:
     reference_time_ns: dict[str, list] = field(default_factory=dict)
     reference_velocity: dict[str, list] = field(default_factory=dict)
     reference_acceleration: dict[str, list] = field(default_factory=dict)
+    # component (DiagnosticStatus.name) -> (stamp s, level, message, hardware_id) of each status it published
+    diagnostics: dict[str, list] = field(default_factory=dict)
 
 
 def mcap_file(bag: Path) -> Path:
@@ -94,6 +98,10 @@ def read_recording(bag: Path, namespace: str = "/") -> MergeRecording:
             elif leaf == DRIVE_COMMAND_TOPIC and msg.path_deceleration > 0.0 and not msg.stopping:
                 lead = seconds(msg.ramp_start) - seconds(msg.header.stamp)
                 recording.authority_lead.setdefault(name, []).append(lead)
+            elif relative == DIAGNOSTICS_TOPIC:
+                for status in msg.status:
+                    entry = (seconds(msg.header.stamp), level_value(status.level), status.message, status.hardware_id)
+                    recording.diagnostics.setdefault(status.name, []).append(entry)
             elif leaf == DRIVER_STATUS_TOPIC and msg.state == FOLLOWING:
                 recording.following_silence.setdefault(msg.positioner, []).append(msg.longest_silence)
             if relative == BALL_JOINT_FORCES_TOPIC or leaf in (DRIVER_STATUS_TOPIC, DRIVE_COMMAND_TOPIC):

@@ -152,6 +152,15 @@ class System:
                 "merging_bringup",
             )
         )
+        self.nodes.append(
+            NodeProcess(
+                "cell_view",
+                ["cell_view_node", "--ros-args", *in_cell, *system_file],
+                self.log_dir,
+                other_cpus,
+                "merging_bringup",
+            )
+        )
         if channels:
             bus_host = ["merging-can-bus", "--names", *names, "--ports", *(str(p) for p in ports)]
             bus_host += ["--log-dir", str(self.bag_directory / "can"), "--realtime-priority", "20"]

@@ -22,6 +22,7 @@ from merging_core.goal_tolerance import GoalTolerance
 from merging_core.path_stop import minimum_stop_time
 from merging_core.system_model import default_model_path, load_model
 from merging_ros.conversions import seconds
+from merging_ros.diagnostics import LEVEL_NAMES
 
 from .bag_reader import MergeRecording, read_recording
 from .can_log import BusTraffic, read_can_logs
@@ -206,7 +207,8 @@ def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> 
         section_lines, section_figures = section(context)
         lines += section_lines
         figures += section_figures
-    lines += [*_reference_section(context), *_supervision_section(context), *_topics_section(context)]
+    lines += [*_reference_section(context), *_supervision_section(context), *_diagnostics_section(context)]
+    lines += _topics_section(context)
     lines += _can_section(read_can_logs(bag))
     for file_name, figure, caption in figures:
         figure.tight_layout()
@@ -418,6 +420,25 @@ def _supervision_section(c: ReportContext) -> list[str]:
             leads = c.recording.authority_lead.get(name, [])
             lead = f"{min(leads) * 1e3:.0f}, {max(leads) * 1e3:.0f}" if leads else "none"
             lines.append(f"| {name} | {max(values) * 1e3:.1f} | {len(values)} | {lead} |")
+    return lines
+
+
+def _diagnostics_section(c: ReportContext) -> list[str]:
+    """The worst /diagnostics level of each component, when and why, and its last."""
+    if not c.recording.diagnostics:
+        return []
+    lines = [
+        "",
+        "## Diagnostics",
+        "",
+        "| component | hardware | worst level | at s | message | last level |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, entries in sorted(c.recording.diagnostics.items()):
+        stamp, level, message, hardware = max(entries, key=lambda entry: (entry[1], -entry[0]))
+        last = LEVEL_NAMES[entries[-1][1]]
+        cell = message.replace("|", "\\|")
+        lines.append(f"| {name} | {hardware} | {LEVEL_NAMES[level]} | {stamp - c.t0:.3f} | {cell} | {last} |")
     return lines
 
 

@@ -25,6 +25,7 @@ from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import BallJointForces, MergePlan, PathStop, PlanMergeEvent
 from merging_interfaces.srv import PlanMerge
 from merging_ros.conversions import pose_from_msg, seconds, time_msg
+from merging_ros.diagnostics import OK, WARN, DiagnosticsReporter
 from merging_ros.node_runner import DrainingMultiThreadedExecutor, GracefulNode, poll_until, run_node
 from merging_ros.parameters import NodeParameter, declare_parameters
 from merging_ros.topics import (
@@ -46,6 +47,7 @@ from .plan_messages import plan_to_msg, spec_from_request
 # Requests wait in this queue while one is planned: deep enough for bursts from many operator clients.
 SERVICE_QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 FEEDBACK_PERIOD = 0.1  # s
+DIAGNOSTICS_CHECK = 0.2  # s between looks at the planner's state (published at 1 Hz and on a change of level)
 CONNECT_WAIT = 5.0  # s a request waits for the part pose and the drivers (discovery after a start takes seconds)
 POLL_INTERVAL = 0.01  # s; the subscriptions' callbacks run on the executor's other threads
 RESULT_KEPT = 60.0  # s a finished goal's result stays fetchable (rclpy keeps each plan 900 s by default)
@@ -112,7 +114,27 @@ class PlannerNode(GracefulNode):
             callback_group=ReentrantCallbackGroup(),
             result_timeout=RESULT_KEPT,
         )
+        self.diagnostics = DiagnosticsReporter(self, "planner")
+        self._counts = {"plans": 0, "refusals": 0}
+        self._last_planning_time = 0.0
+        self._last_merge = ("", OK)  # the newest execution's outcome and its level
+        self.create_timer(DIAGNOSTICS_CHECK, self._report_diagnostics)
         self.get_logger().info(f"ready: {PLAN_MERGE_SERVICE} for {len(self.model.positioners)} positioners")
+
+    def _report_diagnostics(self) -> None:
+        """WARN after a merge that did not end at its target (until the next one does), else OK."""
+        outcome, level = self._last_merge
+        executing = self._execution is not None and self._now() < self._execution.end
+        self.diagnostics.update(
+            level,
+            ("merging" if executing else "ready") + (f"; last merge: {outcome}" if outcome else ""),
+            {
+                "executing": executing,
+                "plans": self._counts["plans"],
+                "refusals": self._counts["refusals"],
+                "last_planning_time_s": f"{self._last_planning_time:.4f}",
+            },
+        )
 
     def _on_part_pose(self, msg: PoseStamped) -> None:
         self._measured_pose, self._measured_time = msg.pose, seconds(msg.header.stamp)
@@ -198,6 +220,8 @@ class PlannerNode(GracefulNode):
             if reserved:
                 self._release_execution(None)
         event = PlanMergeEvent(request=merge, plan=plan, planning_time=time.perf_counter() - started)
+        self._counts["plans" if plan.success else "refusals"] += 1
+        self._last_planning_time = event.planning_time
         event.header.stamp = self.get_clock().now().to_msg()
         self.event_publisher.publish(event)
         if plan.success:
@@ -275,7 +299,9 @@ class PlannerNode(GracefulNode):
             measured
         )
         result.peak_internal_force = execution.peak_internal_force
-        if result.error_code == ExecuteMerge.Result.SUCCESSFUL:
+        succeeded = result.error_code == ExecuteMerge.Result.SUCCESSFUL
+        self._last_merge = (result.error_string, OK if succeeded else WARN)
+        if succeeded:
             goal_handle.succeed()
         elif execution.cancel_requested and execution.path_stop is not None:
             goal_handle.canceled()

@@ -131,6 +131,7 @@ class PeriodicLoop:
         self.node, self.period, self.step, self.priority = node, period, step, priority
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=f"{node.get_name()}_loop")
+        self.overruns = 0  # steps that ended past the next one's deadline
 
     def start(self) -> None:
         sys.setswitchinterval(5e-4)  # s: hand the GIL to the woken loop thread quickly
@@ -149,6 +150,7 @@ class PeriodicLoop:
             deadline += self.period
             delay = deadline - time.monotonic()
             if delay < 0.0:
+                self.overruns += 1
                 deadline = time.monotonic()  # overrun: restart the schedule instead of bursting
             elif self._stop.wait(delay):
                 break

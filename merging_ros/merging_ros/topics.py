@@ -23,6 +23,12 @@ PART_POSE_TOPIC = "part/pose"  # geometry_msgs/PoseStamped, measured (simulated)
 BALL_JOINT_FORCES_TOPIC = "part/ball_joint_forces"  # merging_interfaces/BallJointForces
 # Coordinated path-consistent stops (merging_interfaces/PathStop): any driver or the planner publishes, all obey.
 PATH_STOP_TOPIC = "merging/path_stop"
+# diagnostic_msgs/DiagnosticArray, as monitoring tools read them (/diagnostics in the root namespace)
+DIAGNOSTICS_TOPIC = "diagnostics"
+# For 3D viewers (merging_bringup.cell_view_node): tf2_msgs/TFMessage and visualization_msgs/MarkerArray
+TF_TOPIC = "tf"
+TF_STATIC_TOPIC = "tf_static"
+CELL_MARKERS_TOPIC = "cell/markers"
 # A positioner's topics, under its name (positioner_topic)
 JOINT_TRAJECTORY_TOPIC = "joint_trajectory"  # trajectory_msgs/JointTrajectory, the public interface
 JOINT_STATES_TOPIC = "joint_states"

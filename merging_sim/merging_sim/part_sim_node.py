@@ -20,6 +20,7 @@ from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.msg import BallJointForces, DriveCommand, JointTrajectoryControllerState
 from merging_ros.conversions import clock_epoch_ns, pose_to_msg, time_msg
+from merging_ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter
 from merging_ros.node_runner import PeriodicLoop, run_node
 from merging_ros.parameters import NodeParameter, declare_parameters
 from merging_ros.topics import (
@@ -103,6 +104,9 @@ class PartSimNode(Node):
             self._subscribe_drive_topics()
         self.pose_publisher = self.create_publisher(PoseStamped, PART_POSE_TOPIC, STATE_QOS)
         self.forces_publisher = self.create_publisher(BallJointForces, BALL_JOINT_FORCES_TOPIC, STATE_QOS)
+        self.backend = parameters.backend
+        self.diagnostics = DiagnosticsReporter(self, "simulated cell")
+        self.longest_gap = 0.0  # s: the longest stretch caught up at once (a pause of this process)
         self.loop = PeriodicLoop(self, self.period, self._step, int(parameters.realtime_priority))
         self.loop.start()
         self.get_logger().info(f"ready: part of {self.model.part_mass:.0f} kg on {len(self.names)} ball joints")
@@ -209,6 +213,7 @@ class PartSimNode(Node):
         start = max(self.cell.time, now - MAX_STEP_GAP)
         if start > self.cell.time:
             self.cell.start(start)  # a stall this long is not caught up
+        self.longest_gap = max(self.longest_gap, now - self.cell.time)
         self._take_events(self.cell.time)
         self._inject_faults(self.cell.time)
         # A pause of this process is caught up through the gap at once (the drives keep executing their authority
@@ -218,8 +223,26 @@ class PartSimNode(Node):
             self._publish(sample)
             for bus in self.buses:
                 bus.report(self.cell, sample)
+            self._report_diagnostics(float(np.abs(sample.internal_force).max()))
         for bus in self.buses:
             bus.tick(now)
+
+    def _report_diagnostics(self, internal_force: float) -> None:
+        """ERROR above the internal-force alarm, WARN above half of it or once a simulated fault is injected."""
+        alarm = self.model.supervision.internal_force_alarm
+        level = ERROR if internal_force > alarm else WARN if internal_force > 0.5 * alarm or self.injected else OK
+        faults = ", ".join(sorted(fault.text for fault in self.injected))
+        self.diagnostics.update(
+            level,
+            f"internal force {internal_force:.0f} N (alarm {alarm:.0f} N)"
+            + (f"; injected: {faults}" if faults else ""),
+            {
+                "backend": self.backend,
+                "internal_force_n": f"{internal_force:.1f}",
+                "loop_overruns": self.loop.overruns,
+                "longest_caught_up_gap_s": f"{self.longest_gap:.3f}",
+            },
+        )
 
     def _publish(self, sample: CellSample) -> None:
         stamp = time_msg(round(sample.time * 1e9) + self.epoch_ns)
