@@ -409,10 +409,6 @@ class AxisDriverNode(Node):
         trajectory = self.trajectory
         if trajectory is None or self.clock.command is not None or state is None:
             return
-        lost = self._lost_peer(peer_silence, trajectory, now)
-        if lost is not None:
-            self._announce_stop(now, *lost)  # stop where the lost driver's drives stop
-            return
         # just out of a stall of its own, this driver may not have taken its peers' newer commands yet: it waits
         stalled = self.watchdog_clock.stalled_within(now, DEADLINE_GRACE * self.period)
         if not self.armed and now >= trajectory.start_time - ARMING_DEADLINE and not stalled:
@@ -421,8 +417,12 @@ class AxisDriverNode(Node):
                 self._request_stop(now, clock_now, verdict, AUTHORITY_MARGIN)  # about at the start: nothing moves
                 return
             self.armed = verdict
-        # The drives' supervision guards the motion: from the trajectory's common start, before which all axes hold.
+        # Supervision guards the motion: from the trajectory's common start, before which all axes hold.
         if now < trajectory.start_time:
+            return
+        lost = self._lost_peer(peer_silence, trajectory, now)
+        if lost is not None:
+            self._announce_stop(now, *lost)  # stop where the lost driver's drives stop
             return
         if self.master is not None and self._supervise_bus(now, clock_now, feed_silence):
             return

@@ -9,7 +9,6 @@ transient local only when every recorded publisher offered it), keep last. --clo
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 import threading
 import time
@@ -26,16 +25,12 @@ from merging_ros import process_signals
 from merging_ros.node_runner import run_node
 
 from .bag_reader import mcap_file
+from .message_definitions import message_class
 
 VOLATILE_DEPTH = 500  # kept per topic when the middleware reported no depth (as STATE_QOS): a burst is not lost
 LATCHED_DEPTH = 1  # a transient-local topic keeps its newest message for late joiners, as its publisher did
 CLOCK_TOPIC = "/clock"
 DELAY = 2.0  # s between creating the publishers and the first message: subscribers discover them meanwhile
-
-
-def message_class(type_name: str):
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
 def playback_qos(offered_qos_profiles: str) -> QoSProfile:

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import importlib
 import re
 from pathlib import Path
 
@@ -56,3 +57,10 @@ def schema_text(type_name: str) -> str:
 
     visit(top, package)
     return "".join(sections)
+
+
+def message_class(type_name: str):
+    """The Python class of a ROS type name such as std_msgs/msg/String (ImportError, AttributeError or ValueError
+    when it is not importable)."""
+    package, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)

@@ -40,6 +40,8 @@ class NodeProcess:
     log_dir: Path
     cpus: set[int] | None = None  # CPU affinity of every thread of the process; None inherits this process's
     package: str = ""  # the ROS package of command[0] (for a launch file on a full ROS install)
+    prefix: list[str] = field(default_factory=list)  # what runs the command elsewhere, e.g. ip netns exec <host>
+    environment: dict[str, str] = field(default_factory=dict)  # set for the process, over this process's own
     process: subprocess.Popen | None = None
     returncode: int | None = None
 
@@ -54,8 +56,13 @@ class NodeProcess:
 
         environment = os.environ.copy()
         environment.setdefault(*DDS_TRANSPORT)
+        environment.update(self.environment)
         self.process = subprocess.Popen(
-            self.command, stdout=self.log, stderr=subprocess.STDOUT, env=environment, preexec_fn=prepare_child
+            [*self.prefix, *self.command],
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            env=environment,
+            preexec_fn=prepare_child,
         )
 
     def stop(self, timeout: float = 15.0) -> int:
@@ -103,6 +110,10 @@ class System:
     drive_faults: list[str] = field(default_factory=list)  # simulated drive faults (see injection.drive_faults)
     backend: str = "sim"  # how the drivers reach the drives: sim (ROS topics) or cia402 (CANopen, emulated buses)
     namespace: str = "/"  # the cell's namespace: every node and topic under it, by remapping alone
+    # process name -> the command prefix that starts it on its host (e.g. ip netns exec <namespace>); the environment
+    # of every process (e.g. DDS discovery across hosts: ROS_DISCOVERY_SERVER)
+    launch_prefix: dict[str, list[str]] = field(default_factory=dict)
+    environment: dict[str, str] = field(default_factory=dict)
     nodes: list[NodeProcess] = field(default_factory=list)
     caller_cpus: set[int] = field(default_factory=set)  # the calling process's CPUs before start()
 
@@ -198,6 +209,8 @@ class System:
                 "merging_planner_node",
             )
         )
+        for node in self.nodes:
+            node.prefix, node.environment = self.launch_prefix.get(node.name, []), self.environment
 
     @property
     def bag_directory(self) -> Path:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 from datetime import datetime
 from pathlib import Path
 
@@ -13,12 +12,7 @@ from merging_ros.node_runner import run_node
 from merging_ros.parameters import NodeParameter, declare_parameters
 
 from .bag_writer import BagWriter, qos_to_dict
-
-
-def message_class(type_name: str):
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
-
+from .message_definitions import message_class
 
 PARAMETERS = (
     NodeParameter("bag_root", "bags", "folder of the bags"),
