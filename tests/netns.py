@@ -28,6 +28,7 @@ class Hosts:
     namespaces: dict[str, str] = field(default_factory=dict)
     addresses: dict[str, str] = field(default_factory=dict)
     created: list[str] = field(default_factory=list)
+    mtu: int = 1500  # bytes, of every link (Ethernet's)
 
     def create(self) -> None:
         subnet = f"10.{77 + os.getpid() % 100}.0"
@@ -40,7 +41,8 @@ class Hosts:
             self._add(namespace)
             port = f"p{k}"
             ip("-n", switch, "link", "add", port, "type", "veth", "peer", "name", "eth0", "netns", namespace)
-            ip("-n", switch, "link", "set", port, "master", "br0", "up")
+            ip("-n", switch, "link", "set", port, "mtu", str(self.mtu), "master", "br0", "up")
+            ip("-n", namespace, "link", "set", "eth0", "mtu", str(self.mtu))
             ip("-n", namespace, "addr", "add", f"{subnet}.{k}/24", "dev", "eth0")
             ip("-n", namespace, "link", "set", "eth0", "up")
             ip("-n", namespace, "link", "set", "lo", "up")

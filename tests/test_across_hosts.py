@@ -36,7 +36,7 @@ def discovery_server_environment() -> dict[str, str]:
 def test_a_merge_across_hosts_reaches_the_target_and_every_process_exits_cleanly(tmp_path):
     model = load_model(default_model_path())
     positioners = [p.name for p in model.positioners]
-    hosts = Hosts(["control", *positioners, "cell"])
+    hosts = Hosts(["control", *positioners, "cell"], mtu=int(os.environ.get("MERGING_TEST_MTU", "1500")))
     try:
         hosts.create()
     except NetnsError as error:
