@@ -72,6 +72,10 @@ def test_fifty_concurrent_requests_from_several_clients_all_get_answers(planner)
     process, graph, _, trajectories = planner
     clients = [graph.node.create_client(PlanMerge, "/plan_merge") for _ in range(5)]
     graph.wait_for(lambda: all(c.service_is_ready() for c in clients), 30.0, "five clients")
+    # service_is_ready says the request reaches the server, not that its answers reach the client yet (its response
+    # reader may still be matching): one answered call per client first
+    for client in clients:
+        assert graph.call(client, request()).plan.success
     memory_before = psutil.Process(process.process.pid).memory_info().rss
     for _ in range(2):  # warm-up and measured round
         futures = [

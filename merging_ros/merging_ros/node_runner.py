@@ -105,21 +105,19 @@ def poll_until(condition: Callable[[], object], timeout: float, interval: float)
     return value
 
 
-def set_realtime_priority(node: Node, priority: int, thread_priorities: dict[int, int] | None = None) -> None:
+def set_realtime_priority(node: Node, priority: int) -> None:
     """SCHED_FIFO at priority (1-99) for every thread of the process (executor, DDS receive and event threads,
     loop) but NORMAL_PRIORITY_THREADS: Fast DDS's asynchronous writer, which flushes no topic of ours and has been
     seen busy-spinning, and its shared-memory watchdog, which cleans up after a killed participant in every process
     at once (drivers held off ~250 ms, and false stops, came ~3 s after kills while it ran at their priority); at
-    FIFO priority either can starve the control core. thread_priorities: native thread id -> the priority of that
-    thread instead. 0 leaves the process alone. Needs root or CAP_SYS_NICE, else a warning."""
+    FIFO priority either can starve the control core. 0 leaves the process alone. Needs root or CAP_SYS_NICE, else a
+    warning."""
     if priority <= 0:
         return
-    own = thread_priorities or {}
     try:
         for task in os.listdir("/proc/self/task"):
             if not Path(f"/proc/self/task/{task}/comm").read_text().startswith(NORMAL_PRIORITY_THREADS):
-                chosen = own.get(int(task), priority)
-                os.sched_setscheduler(int(task), os.SCHED_FIFO, os.sched_param(chosen))
+                os.sched_setscheduler(int(task), os.SCHED_FIFO, os.sched_param(priority))
     except OSError as error:
         node.get_logger().warning(f"real-time priority {priority} not applied ({error})")
 
@@ -127,19 +125,10 @@ def set_realtime_priority(node: Node, priority: int, thread_priorities: dict[int
 class PeriodicLoop:
     """Calls step() every period s on its own thread, on absolute deadlines (a late call does not shift the next
     ones), optionally under SCHED_FIFO at priority (1-99; needs root or CAP_SYS_NICE, else a warning). rclpy's
-    executor timers jitter by a period or more in Python; a control loop gets this thread instead.
-    thread_priorities: native thread id -> its own priority (set_realtime_priority)."""
+    executor timers jitter by a period or more in Python; a control loop gets this thread instead."""
 
-    def __init__(
-        self,
-        node: Node,
-        period: float,
-        step: Callable[[], None],
-        priority: int = 0,
-        thread_priorities: dict[int, int] | None = None,
-    ):
+    def __init__(self, node: Node, period: float, step: Callable[[], None], priority: int = 0):
         self.node, self.period, self.step, self.priority = node, period, step, priority
-        self.thread_priorities = thread_priorities
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=f"{node.get_name()}_loop")
         self.overruns = 0  # steps that ended past the next one's deadline
@@ -154,7 +143,7 @@ class PeriodicLoop:
             self._thread.join(5.0)
 
     def _run(self) -> None:
-        set_realtime_priority(self.node, self.priority, self.thread_priorities)
+        set_realtime_priority(self.node, self.priority)
         deadline = time.monotonic()
         while not self._stop.is_set():
             self.step()

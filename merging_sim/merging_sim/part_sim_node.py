@@ -6,7 +6,6 @@ positioner (merging_sim.emulated_drives). For the cell it publishes the part's p
 from __future__ import annotations
 
 import collections
-import threading
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, Vector3
@@ -40,7 +39,6 @@ from .emulated_drives import EmulatedPositionerDrives
 from .sim_faults import CANOPEN_FAULTS, parse_sim_fault
 from .simulated_cell import CellSample, SimulatedCell
 
-BUS_PRIORITY = 20  # SCHED_FIFO of the emulated buses' threads: below the drivers (30), as the bus host
 MAX_STEP_GAP = 30.0  # s: a longer stall of this process is not caught up (it would take seconds to integrate)
 BACKENDS = ("sim", "cia402")
 
@@ -101,11 +99,7 @@ class PartSimNode(Node):
         self.sequence = 0
         self.drive_state_divider = int(parameters.drive_state_divider)
         self.state_publishers = []
-        before = {thread.native_id for thread in threading.enumerate()}
         self.buses = self._connect_buses(parameters) if self.canopen else []
-        # the buses' receive threads (SDO servers of table downloads, the answers to SYNC) run below the drivers: a
-        # download of 12 tables (~0.5 s of CPU) at the cell's priority held the drivers on its CPU off for 400 ms
-        bus_threads = {t.native_id: BUS_PRIORITY for t in threading.enumerate() if t.native_id not in before}
         if not self.canopen:
             self._subscribe_drive_topics()
         self.pose_publisher = self.create_publisher(PoseStamped, PART_POSE_TOPIC, STATE_QOS)
@@ -113,7 +107,7 @@ class PartSimNode(Node):
         self.backend = parameters.backend
         self.diagnostics = DiagnosticsReporter(self, "simulated cell")
         self.longest_gap = 0.0  # s: the longest stretch caught up at once (a pause of this process)
-        self.loop = PeriodicLoop(self, self.period, self._step, int(parameters.realtime_priority), bus_threads)
+        self.loop = PeriodicLoop(self, self.period, self._step, int(parameters.realtime_priority))
         self.loop.start()
         self.get_logger().info(f"ready: part of {self.model.part_mass:.0f} kg on {len(self.names)} ball joints")
 
