@@ -111,23 +111,24 @@ def test_the_bag_shows_the_cell_in_3d_and_every_node_reports_its_diagnostics(mer
                 stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
                 for status in msg.status:
                     diagnostics.setdefault(status.name, []).append((stamp, status.level))
-    checked = {"part": 0, "tip": 0, "not recorded": 0}  # a measurement heard before the recorder subscribed
+    # every transform stamped after the recorder's first message of its source is that measurement, exactly
+    first = {"part": min(poses)} | {name: min(stamp for joint, stamp in joints if joint == name) for name in names}
+    checked = {"part": 0, "tip": 0}
     for t in tf:
         stamp, moved = (t.header.stamp.sec, t.header.stamp.nanosec), t.transform.translation
         translation = np.array([moved.x, moved.y, moved.z])
         assert t.header.frame_id == "world"
         name = t.child_frame_id.removesuffix("_tip")
-        if t.child_frame_id == "part" and stamp in poses:
+        if stamp < first[name]:
+            continue  # measured before the recorder subscribed to it
+        if name == "part":
             p = poses[stamp]
             np.testing.assert_allclose(translation, [p.x, p.y, p.z], rtol=0, atol=1e-12)
-            checked["part"] += 1
-        elif t.child_frame_id != "part" and (name, stamp) in joints:
+        else:
             expected = model.axis_bases[names.index(name)] + joints[(name, stamp)]
             np.testing.assert_allclose(translation, expected, rtol=0, atol=1e-12)
-            checked["tip"] += 1
-        else:
-            checked["not recorded"] += 1
-    assert checked["part"] > 100 and checked["tip"] > 400 and checked["not recorded"] < 0.05 * len(tf), checked
+        checked["part" if name == "part" else "tip"] += 1
+    assert checked["part"] > 100 and checked["tip"] > 400, checked
     assert {t.child_frame_id: t.header.frame_id for t in static} == {f"{n}_ball_joint": "part" for n in names}
     for t in static:
         ball = model.positioners[names.index(t.child_frame_id.removesuffix("_ball_joint"))].ball_joint
