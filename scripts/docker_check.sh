@@ -14,7 +14,7 @@ step() { echo "== $*"; }
 seconds_since() { echo $(( $(date +%s) - $1 )); }
 
 command -v debootstrap >/dev/null || { step "installing debootstrap"; apt-get install -y -q debootstrap >/dev/null; }
-command -v docker >/dev/null || { step "installing docker.io"; apt-get install -y -q docker.io >/dev/null; }
+command -v dockerd >/dev/null || { step "installing docker.io"; apt-get install -y -q docker.io >/dev/null; }
 if ! docker info >/dev/null 2>&1; then
   step "starting dockerd"
   (dockerd >"$work/dockerd.log" 2>&1 &)
@@ -26,16 +26,21 @@ if ! docker image inspect "$base" >/dev/null 2>&1; then
   step "building the base $base from Debian's packages"
   start=$(date +%s)
   debootstrap --variant=minbase bookworm "$work/rootfs" http://deb.debian.org/debian >"$work/debootstrap.log"
+  # this machine's extra CA certificates and pip configuration: builds behind a TLS-intercepting proxy trust what
+  # the host trusts (the Dockerfile's ca-certificates installs them into the system bundle)
+  mkdir -p "$work/rootfs/usr/local/share/ca-certificates"
+  cp /usr/local/share/ca-certificates/*.crt "$work/rootfs/usr/local/share/ca-certificates/" 2>/dev/null || true
+  if [ -f /etc/pip.conf ]; then cp /etc/pip.conf "$work/rootfs/etc/pip.conf"; fi
   tar -C "$work/rootfs" -c . | docker import - "$base" >/dev/null
   echo "base built in $(seconds_since "$start") s"
 fi
 
 step "building $image (docker/Dockerfile: make setup)"
 start=$(date +%s)
-docker build -q --build-arg BASE="$base" -f "$root/docker/Dockerfile" -t "$image" "$root" >/dev/null
+docker build --build-arg BASE="$base" -f "$root/docker/Dockerfile" -t "$image" "$root" >"$work/build.log" || { tail -30 "$work/build.log"; exit 1; }
 echo "image built in $(seconds_since "$start") s, $(docker image inspect -f '{{.Size}}' "$image" | awk '{printf "%.0f MB", $1 / 1e6}')"
 
 step "make demo in a container"
 start=$(date +%s)
-docker run --rm --cap-add SYS_NICE --ulimit rtprio=99 "$image" make demo | tr '\r' '\n' | grep -v '^\[' | tail -8
+docker run --rm --cap-add SYS_NICE "$image" make demo | tr '\r' '\n' | grep -v '^\[' | tail -8
 echo "demo ran in $(seconds_since "$start") s"
