@@ -253,6 +253,9 @@ def test_a_replayed_bag_recorded_again_is_the_same_bag_and_its_report_is_written
         assert [data for _, data in replayed[topic]] == [data for _, data in original[topic]], topic
         offsets += [new - old for (new, _), (old, _) in zip(replayed[topic], original[topic], strict=True)]
     deviation = np.abs(np.array(offsets) - np.median(offsets)) * 1e-9
+    print(
+        f"replay timing: median {np.median(deviation) * 1e3:.2f} ms, 99 % {np.percentile(deviation, 99) * 1e3:.2f} ms"
+    )
     assert np.percentile(deviation, 99) <= 0.005, (np.percentile(deviation, [50, 99, 100]), len(offsets))
     report = write_report(tmp_path / "replay").read_text()
     assert "## Result" in report and "final position error" in report

@@ -412,9 +412,12 @@ class AxisDriverNode(Node):
         # just out of a stall of its own, this driver may not have taken its peers' newer commands yet: it waits
         stalled = self.watchdog_clock.stalled_within(now, DEADLINE_GRACE * self.period)
         if not self.armed and now >= trajectory.start_time - ARMING_DEADLINE and not stalled:
-            verdict = self._readiness(trajectory, peer_silence)
+            verdict = self._readiness(trajectory, peer_silence, now)
             if isinstance(verdict, str):
-                self._request_stop(now, clock_now, verdict, AUTHORITY_MARGIN)  # about at the start: nothing moves
+                # before the start: it begins about at the start, nothing moves; after it (a silent peer that never
+                # took its authority: its drives hold) as soon as the peers can hear it
+                lead = AUTHORITY_MARGIN if now < trajectory.start_time else STOP_LEAD
+                self._request_stop(now, clock_now, verdict, lead)
                 return
             self.armed = verdict
         # Supervision guards the motion: from the trajectory's common start, before which all axes hold.
@@ -439,12 +442,14 @@ class AxisDriverNode(Node):
         if reason is not None:
             self._request_stop(now, clock_now, reason)
 
-    def _readiness(self, trajectory, peer_silence: dict[str, float]) -> bool | str:
+    def _readiness(self, trajectory, peer_silence: dict[str, float], now: float) -> bool | str:
         """From ARMING_DEADLINE before trajectory's start: True when this positioner's drives acknowledged an
         authority over it (cia402) and every peer whose trajectory shares its start grants one; why not, when a
         drive has not, or a peer's command stamped after the deadline grants none (it rejected the trajectory, is
-        still loading it or never received it) or the peer is silent beyond the heartbeat timeout; False while a
-        peer's newest command predates the deadline (its newer ones are on their way)."""
+        still loading it or never received it), or, from the start on, a peer that never granted one is silent
+        beyond the heartbeat timeout; False while a peer's newest command predates the deadline (its newer ones may
+        be on their way: DDS delivery here stalls for a few hundred ms under load, which only matters once the
+        axes move)."""
         deadline = trajectory.start_time - ARMING_DEADLINE
         waiting = [] if self.master is None else self.master.unarmed()
         undecided = False
@@ -455,15 +460,18 @@ class AxisDriverNode(Node):
             granting = msg is not None and (msg.stopping or msg.path_deceleration > 0.0)
             if granting and abs(seconds(msg.trajectory_start, self.epoch_ns) - held.start_time) <= SAME_TRAJECTORY:
                 continue
-            if stamp >= deadline or peer_silence.get(peer, math.inf) > self.limits.heartbeat_timeout:
+            silent = now >= trajectory.start_time and peer_silence.get(peer, math.inf) > self.limits.heartbeat_timeout
+            if silent:
+                waiting.append(f"{peer}'s driver (silent for {peer_silence[peer] * 1e3:.0f} ms)")
+            elif stamp >= deadline:
                 waiting.append(f"{peer}'s driver")
             else:
                 undecided = True
         if waiting:
-            return (
-                f"not ready {ARMING_DEADLINE * 1e3:.0f} ms before the start: no authority taken over the trajectory "
-                "by " + ", ".join(waiting)
+            when = (
+                "at the start" if now >= trajectory.start_time else f"{ARMING_DEADLINE * 1e3:.0f} ms before the start"
             )
+            return f"not ready {when}: no authority taken over the trajectory by " + ", ".join(waiting)
         return not undecided
 
     def _supervise_bus(self, now: float, clock_now, feed_silence: float) -> bool:

@@ -9,6 +9,7 @@ transient local only when every recorded publisher offered it), keep last. --clo
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
 import threading
 import time
@@ -98,8 +99,12 @@ class BagPlayerNode(Node):
         """From --start to the end of the bag (again and again with --loop), then the process stops."""
         if not self._stop.wait(self.args.delay):
             start_ns = self.first_ns + round(self.args.start * 1e9)
-            while self._play_once(start_ns) and self.args.loop:
-                pass
+            gc.disable()  # a full collection pauses for milliseconds; what playback allocates is freed by refcount
+            try:
+                while self._play_once(start_ns) and self.args.loop:
+                    pass
+            finally:
+                gc.enable()
             self.get_logger().info(f"played {self.played} messages of {self.path.name}")
         process_signals.stop_requested.set()
 
