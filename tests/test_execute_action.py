@@ -163,7 +163,7 @@ def test_a_driver_not_ready_before_the_start_stops_the_cell_before_anything_move
     driver.send_signal(signal.SIGSTOP)
     try:
         result = cell.on_spin_thread(send(cell, ExecuteMerge.Goal(request=merge), []).get_result_async)
-        time.sleep(1.5)  # longer than the planner's start delay
+        time.sleep(2.5)  # longer than the planner's start delay
     finally:
         driver.send_signal(signal.SIGCONT)
     cell.wait_until(result.done, 30.0, "the stopped merge's result")
@@ -190,7 +190,7 @@ def test_the_goal_tolerance_of_the_goal_is_honoured(cell):
     cell.wait_until(refused.done, 30.0, "the refusal")
     assert refused.result().result.error_code == ExecuteMerge.Result.INVALID_GOAL
     assert "goal_position_tolerance = -0.0001" in refused.result().result.error_string
-    time.sleep(1.5)  # longer than the planner's start delay: a published trajectory would have begun
+    time.sleep(2.5)  # longer than the planner's start delay: a published trajectory would have begun
     assert np.linalg.norm(cell.part_pose.position - before) < 1e-6  # nothing moved
     loose = ExecuteMerge.Goal(request=merge, goal_position_tolerance=5e-4, goal_orientation_tolerance=1e-4)
     result = cell.on_spin_thread(send(cell, loose, []).get_result_async)

@@ -56,7 +56,12 @@ EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durabi
 
 PARAMETERS = (
     NodeParameter("system_file", str(default_model_path()), "the cell's system YAML"),
-    NodeParameter("start_delay", 1.0, "s between the answer and the trajectories' common start"),
+    NodeParameter(
+        "start_delay",
+        2.0,
+        "s between the answer and the trajectories' common start: delivery (DDS stalls of ~0.6 s were seen here under "
+        "load), the drives' table download, and the drivers' readiness check 0.3 s before the start",
+    ),
     NodeParameter(
         "point_period",
         POINT_PERIOD,
