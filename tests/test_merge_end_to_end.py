@@ -128,7 +128,7 @@ def test_the_bag_shows_the_cell_in_3d_and_every_node_reports_its_diagnostics(mer
             expected = model.axis_bases[names.index(name)] + joints[(name, stamp)]
             np.testing.assert_allclose(translation, expected, rtol=0, atol=1e-12)
         checked["part" if name == "part" else "tip"] += 1
-    assert checked["part"] > 100 and checked["tip"] > 400, checked
+    assert checked["part"] > 50 and checked["tip"] > 200, checked
     assert {t.child_frame_id: t.header.frame_id for t in static} == {f"{n}_ball_joint": "part" for n in names}
     for t in static:
         ball = model.positioners[names.index(t.child_frame_id.removesuffix("_ball_joint"))].ball_joint

@@ -36,7 +36,7 @@ COLUMN = (0.3, 0.3, 1.0)  # m: a positioner's column drawn under its tip (x, y, 
 
 PARAMETERS = (
     NodeParameter("system_file", str(default_model_path()), "the cell's system YAML (ball joints, axis bases)"),
-    NodeParameter("rate", 20.0, "Hz of /tf, from the newest measured part pose and axis positions"),
+    NodeParameter("rate", 10.0, "Hz of /tf, from the newest measured part pose and axis positions"),
 )
 
 

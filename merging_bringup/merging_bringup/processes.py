@@ -19,11 +19,6 @@ BACKENDS = ("sim", "cia402")
 # the clean-up of them (Fast DDS's watchdog, in every process at once ~3 s after a kill) held drivers off; a cell
 # whose nodes run on separate hosts uses UDP anyway. An environment that sets it keeps its own choice.
 DDS_TRANSPORT = ("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
-# The processes that run the motion's loops (drivers, simulated cell) publish from their real-time threads: in Fast
-# DDS's default asynchronous mode every message waits for its writer thread, which stays at normal priority
-# (NORMAL_PRIORITY_THREADS), and next to the recorder, the viewer and the planner a driver's heartbeats were held
-# back 400 ms (false "heartbeat missing" stops, trajectories delivered 0.6 s late)
-REALTIME_PUBLISHING = {"RMW_FASTRTPS_PUBLICATION_MODE": "SYNCHRONOUS"}
 
 
 def cpu_partition() -> tuple[set[int], set[int]]:
@@ -215,9 +210,7 @@ class System:
             )
         )
         for node in self.nodes:
-            node.prefix, node.environment = self.launch_prefix.get(node.name, []), dict(self.environment)
-            if node.name == "part_sim" or node.name.startswith("driver_"):
-                node.environment = {**REALTIME_PUBLISHING, **node.environment}
+            node.prefix, node.environment = self.launch_prefix.get(node.name, []), self.environment
 
     @property
     def bag_directory(self) -> Path:
