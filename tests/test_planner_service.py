@@ -10,6 +10,7 @@ from trajectory_msgs.msg import JointTrajectory
 from merging_bringup.processes import NodeProcess
 from merging_interfaces.msg import MergePlan, MergeRequest
 from merging_interfaces.srv import PlanMerge
+from merging_ros.topics import SERVICE_QOS
 
 from .ros_graph import GraphClient
 
@@ -52,7 +53,7 @@ def planner(tmp_path_factory):
     graph = GraphClient("service_test")
     trajectories = []
     graph.node.create_subscription(JointTrajectory, "/positioner_1/joint_trajectory", trajectories.append, 10)
-    client = graph.node.create_client(PlanMerge, "/plan_merge")
+    client = graph.node.create_client(PlanMerge, "/plan_merge", qos_profile=SERVICE_QOS)
     graph.start()
     graph.wait_for(lambda: client.wait_for_service(timeout_sec=0.1), 30.0, "/plan_merge")
     yield process, graph, client, trajectories
@@ -70,7 +71,7 @@ def test_bad_request_is_refused_and_nothing_moves(planner, edits, code, text):
 
 def test_fifty_concurrent_requests_from_several_clients_all_get_answers(planner):
     process, graph, _, trajectories = planner
-    clients = [graph.node.create_client(PlanMerge, "/plan_merge") for _ in range(5)]
+    clients = [graph.node.create_client(PlanMerge, "/plan_merge", qos_profile=SERVICE_QOS) for _ in range(5)]
     graph.wait_for(lambda: all(c.service_is_ready() for c in clients), 30.0, "five clients")
     # service_is_ready says the request reaches the server, not that its answers reach the client yet (its response
     # reader may still be matching): one answered call per client first

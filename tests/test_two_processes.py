@@ -15,6 +15,7 @@ from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.msg import DriveCommand, DriverStatus, MergePlan, MergeRequest
 from merging_interfaces.srv import PlanMerge
 from merging_ros.conversions import seconds
+from merging_ros.topics import SERVICE_QOS
 
 from .ros_graph import GraphClient
 
@@ -38,7 +39,7 @@ def test_planner_and_driver_talk_over_dds_and_stop_cleanly(log_dir):
         graph.node.create_subscription(DriverStatus, "/positioner_1/driver_status", statuses.append, 10)
         graph.node.create_subscription(DriveCommand, "/positioner_1/drive/command", commands.append, 100)
         graph.node.create_subscription(JointTrajectory, "/positioner_1/drive/trajectory", forwarded.append, 10)
-        client = graph.node.create_client(PlanMerge, "/plan_merge")
+        client = graph.node.create_client(PlanMerge, "/plan_merge", qos_profile=SERVICE_QOS)
         publisher = graph.node.create_publisher(JointTrajectory, "/positioner_1/joint_trajectory", 10)
         graph.start()
         graph.wait_for(lambda: client.wait_for_service(timeout_sec=0.1), 30.0, "/plan_merge")

@@ -30,6 +30,7 @@ from merging_ros.topics import (
     PATH_STOP_TOPIC,
     PLAN_EVENTS_TOPIC,
     PLAN_MERGE_SERVICE,
+    SERVICE_QOS,
     positioner_topic,
 )
 
@@ -48,7 +49,7 @@ class MergeClient:
         self.node.create_subscription(PathStop, PATH_STOP_TOPIC, self._on_path_stop, 10)
         self.node.create_subscription(PoseStamped, PART_POSE_TOPIC, self._on_pose, 10)
         self.node.create_subscription(BallJointForces, BALL_JOINT_FORCES_TOPIC, self._on_forces, 10)
-        self.plan_client = self.node.create_client(PlanMerge, PLAN_MERGE_SERVICE)
+        self.plan_client = self.node.create_client(PlanMerge, PLAN_MERGE_SERVICE, qos_profile=SERVICE_QOS)
         self.execute_client = ActionClient(self.node, ExecuteMerge, EXECUTE_MERGE_ACTION)
         self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)

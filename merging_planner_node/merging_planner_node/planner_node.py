@@ -37,6 +37,7 @@ from merging_ros.topics import (
     PATH_STOP_TOPIC,
     PLAN_EVENTS_TOPIC,
     PLAN_MERGE_SERVICE,
+    SERVICE_QOS,
     TRAJECTORY_QOS,
     positioner_topic,
 )
@@ -44,8 +45,6 @@ from merging_ros.topics import (
 from .merge_execution import MergeExecution
 from .plan_messages import plan_to_msg, spec_from_request
 
-# Requests wait in this queue while one is planned: deep enough for bursts from many operator clients.
-SERVICE_QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 FEEDBACK_PERIOD = 0.1  # s
 DIAGNOSTICS_CHECK = 0.2  # s between looks at the planner's state (published at 1 Hz and on a change of level)
 CONNECT_WAIT = 5.0  # s a request waits for the part pose and the drivers (discovery after a start takes seconds)

@@ -17,6 +17,15 @@ STATE_QOS = QoSProfile(
 )
 
 PLAN_MERGE_SERVICE = "plan_merge"  # merging_interfaces/PlanMerge
+# Server and clients of /plan_merge: a deep history on both sides. Every client's response reader receives the
+# answers to all clients and keeps only its history's newest: with the default depth of 10, five clients with ten
+# requests each lost answers when their executor fell behind (a request then waits for ever).
+SERVICE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=200,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 PLAN_EVENTS_TOPIC = "plan_merge/events"  # every request and answer, for recording
 EXECUTE_MERGE_ACTION = "execute_merge"  # merging_interfaces/ExecuteMerge
 PART_POSE_TOPIC = "part/pose"  # geometry_msgs/PoseStamped, measured (simulated) part pose in world
