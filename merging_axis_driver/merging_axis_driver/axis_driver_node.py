@@ -58,7 +58,7 @@ from merging_ros.topics import (
 from merging_ros.trajectory_messages import accept_message, authority_grant, drive_command, stop_command
 
 from .cia402_master import Cia402Error, Cia402Master, DriveReport
-from .supervision import SupervisionLimits, detect_fault
+from .supervision import SupervisionLimits, detect_fault, silent_signals
 
 DRIVE_FEED = "drive feed"  # the watched signal of this driver's own drives
 CONNECTION_CHECK = 0.1  # s between looks, at start-up, for the drives' node on the command topics
@@ -425,7 +425,11 @@ class AxisDriverNode(Node):
             return
         lost = self._lost_peer(peer_silence, trajectory, now)
         if lost is not None:
-            self._announce_stop(now, *lost)  # stop where the lost driver's drives stop
+            peer, ramp, reason = lost
+            others = {name: silence for name, silence in peer_silence.items() if name != peer}
+            if (silent := silent_signals(self.limits, others, feed_silence)) is not None:
+                reason += f"; also {silent}"
+            self._announce_stop(now, ramp, reason)  # stop where the lost driver's drives stop
             return
         if self.master is not None and self._supervise_bus(now, clock_now, feed_silence):
             return
@@ -526,11 +530,11 @@ class AxisDriverNode(Node):
             f"although one {(granted.start - held.start) * 1e3:.0f} ms later was granted: they stop on it"
         )
 
-    def _lost_peer(self, peer_silence: dict[str, float], trajectory, now: float) -> tuple[StopRamp, str] | None:
-        """A peer driver whose drives are about to finish their authority over this trajectory, and why: its
-        heartbeat silent beyond the timeout, or its authority's ramp due within AUTHORITY_MARGIN of now on the wall
-        clock (the deadline its drives keep, however long this driver was itself held off). The ramp its drives
-        follow, the earliest of several."""
+    def _lost_peer(self, peer_silence: dict[str, float], trajectory, now: float) -> tuple[str, StopRamp, str] | None:
+        """A peer driver whose drives are about to finish their authority over this trajectory, the ramp they
+        follow and why: its heartbeat silent beyond the timeout, or its authority's ramp due within AUTHORITY_MARGIN
+        of now on the wall clock (the deadline its drives keep, however long this driver was itself held off). The
+        one whose ramp ends first, of several."""
         lost = []
         for peer, (_, msg) in self.peer_commands.items():
             if msg.path_deceleration <= 0.0 or msg.stopping:
@@ -546,8 +550,8 @@ class AxisDriverNode(Node):
                     f"heartbeat of {peer} missing for {peer_silence[peer] * 1e3:.0f} ms (timeout "
                     f"{self.limits.heartbeat_timeout * 1e3:.0f} ms): its drives end their authority in {due * 1e3:.0f} ms"
                 )
-                lost.append((authority_grant(msg, self.epoch_ns).ramp, reason))
-        return min(lost, key=lambda item: item[0].standstill, default=None)
+                lost.append((peer, authority_grant(msg, self.epoch_ns).ramp, reason))
+        return min(lost, key=lambda item: item[1].standstill, default=None)
 
     def _request_stop(self, now: float, clock_now, reason: str, lead: float = STOP_LEAD) -> None:
         """Design the shortest stop within every known axis' e-stop limits, to begin at ramp_start_ns (lead from

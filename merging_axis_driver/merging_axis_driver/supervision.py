@@ -34,6 +34,23 @@ class SupervisionLimits:
         )
 
 
+def silent_signals(
+    limits: SupervisionLimits, peer_silence: dict[str, float], drive_feed_silence: float | None
+) -> str | None:
+    """Every watched signal silent beyond the heartbeat timeout, in one message (silences in s), or None: when a
+    sender and this driver's own drive feed fall silent together, the operator sees both."""
+    texts = [
+        f"heartbeat of {peer} missing for {silence * 1e3:.0f} ms"
+        for peer, silence in sorted(peer_silence.items())
+        if silence > limits.heartbeat_timeout
+    ]
+    if drive_feed_silence is not None and drive_feed_silence > limits.heartbeat_timeout:
+        texts.append(f"drive feed missing for {drive_feed_silence * 1e3:.0f} ms")
+    if not texts:
+        return None
+    return ", ".join(texts) + f" (timeout {limits.heartbeat_timeout * 1e3:.0f} ms)"
+
+
 def detect_fault(
     limits: SupervisionLimits,
     joint_names: list[str],
@@ -51,17 +68,9 @@ def detect_fault(
             f"{joint_names[worst]}: following error {error[worst] * 1e3:.3f} mm exceeds the path tolerance "
             f"{limits.path_tolerance * 1e3:.3f} mm"
         )
-    for peer, silence in sorted(peer_silence.items()):
-        if silence > limits.heartbeat_timeout:
-            return (
-                f"heartbeat of {peer} missing for {silence * 1e3:.0f} ms "
-                f"(timeout {limits.heartbeat_timeout * 1e3:.0f} ms)"
-            )
-    if drive_feed_silence is not None and drive_feed_silence > limits.heartbeat_timeout:
-        return (
-            f"drive feed missing for {drive_feed_silence * 1e3:.0f} ms "
-            f"(timeout {limits.heartbeat_timeout * 1e3:.0f} ms)"
-        )
+    silent = silent_signals(limits, peer_silence, drive_feed_silence)
+    if silent is not None:
+        return silent
     if limits.force_limits is not None:
         ratio = np.abs(axis_force) / limits.force_limits
         worst = int(np.argmax(ratio))

@@ -18,6 +18,10 @@ LIMITS = SupervisionLimits.of(Supervision(), np.array([5e3, 5e3, 3e4]))  # 0.2 m
         ),
         ({"peer_silence": {"positioner_2": 0.45}}, "heartbeat of positioner_2 missing for 450 ms (timeout 400 ms)"),
         ({"drive_feed_silence": 0.45}, "drive feed missing for 450 ms (timeout 400 ms)"),
+        (
+            {"peer_silence": {"positioner_2": 0.41, "positioner_3": 0.01}, "drive_feed_silence": 0.42},
+            "heartbeat of positioner_2 missing for 410 ms, drive feed missing for 420 ms (timeout 400 ms)",
+        ),
         ({"axis_force": np.array([6000.0, 0.0, 13000.0])}, "x: axis force 6000 N exceeds its limit 5000 N"),
         ({"planned_force": np.array([0.0, 0.0, 11000.0])}, "z: axis force 13000 N departs from the planned 11000 N"),
     ],
