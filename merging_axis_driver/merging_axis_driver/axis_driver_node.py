@@ -24,6 +24,7 @@ from merging_core.movement_authority import AUTHORITY_MARGIN, SAME_TRAJECTORY, A
 from merging_core.path_stop import (
     STOP_GRID_NS,
     STOP_LEAD,
+    STOP_TIGHTENING,
     StopCommand,
     StoppingClock,
     StopRamp,
@@ -560,7 +561,8 @@ class AxisDriverNode(Node):
             return
         start_ns = ramp_start_ns(clock_now.nanoseconds, lead)
         sample, a_stop, j_stop = self._stop_sampler(self.trajectory)
-        self._announce_stop(now, design_stop((start_ns - self.epoch_ns) * 1e-9, sample, a_stop, j_stop), reason)
+        ramp = design_stop((start_ns - self.epoch_ns) * 1e-9, sample, a_stop, j_stop, STOP_TIGHTENING)
+        self._announce_stop(now, ramp, reason)
 
     def _announce_stop(self, now: float, ramp: StopRamp, reason: str) -> None:
         """Publish ramp as the cell's coordinated stop and follow it."""

@@ -159,21 +159,39 @@ def stop_axes(recording: MergeRecording, model) -> list[StopAxis]:
         if not before.any() or not after.any():
             continue
         jerk = np.abs(np.diff(acceleration, axis=0)) / (np.diff(times)[:, None] * 1e-9)
+        at = np.flatnonzero(before)[-1]
+        lead = (ramp_ns - times[at]) * 1e-9
         for k, joint in enumerate(positioner.joint_names):
             limit = model.joint_names.index(joint)
-            at = np.flatnonzero(before)[-1]
-            resting = after & (np.abs(velocity[:, k]) < RESTING_REFERENCE)
+            v0 = velocity[at, k] + acceleration[at, k] * lead  # at the ramp start
             axes.append(
                 StopAxis(
                     joint,
-                    float(velocity[at, k]),
-                    minimum_stop_time(velocity[at, k], acceleration[at, k], a_stop[limit], j_stop[limit]),
+                    float(v0),
+                    minimum_stop_time(v0, acceleration[at, k], a_stop[limit], j_stop[limit]),
                     float(np.abs(acceleration[after, k]).max() / a_stop[limit]),
                     float(jerk[after[1:], k].max() / j_stop[limit]),
-                    float((times[resting][0] - ramp_ns) * 1e-9) if resting.any() else float("inf"),
+                    rest_time(times[after], velocity[after, k], acceleration[after, k], ramp_ns),
                 )
             )
     return axes
+
+
+def rest_time(times_ns: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray, ramp_ns: int) -> float:
+    """s from ramp_ns until a reference sampled at times_ns comes to rest: from its last moving sample, the time
+    2|v|/|a| its velocity takes to vanish in a ramp's final phase (v = j r^2 / 2, a = -j r, exact there), at most
+    the interval to the first resting sample (the references come at the driver's loop rate); inf if never."""
+    resting = np.abs(velocity) < RESTING_REFERENCE
+    if not resting.any():
+        return float("inf")
+    first = int(np.argmax(resting))
+    if first == 0:
+        return float((times_ns[0] - ramp_ns) * 1e-9)
+    last = first - 1
+    interval = (times_ns[first] - times_ns[last]) * 1e-9
+    braking = velocity[last] * acceleration[last] < 0.0
+    remaining = min(2.0 * abs(velocity[last] / acceleration[last]), interval) if braking else interval
+    return float((times_ns[last] - ramp_ns) * 1e-9 + remaining)
 
 
 def lost_messages(recording: MergeRecording) -> dict[str, int]:

@@ -43,6 +43,9 @@ DESIGN_SAMPLES = 100  # at least this many samples per candidate ramp (a slow pa
 BOUNDARY_SIDE = 1e-9  # s: the peaks sit where kappa_ddot jumps; both sides are checked
 SAME_STANDSTILL = 1e-9  # s: standstills this close are the same (equal designs on clocks of other epochs)
 RESTING_SPEED = 1e-9  # m/s: an axis slower than this sets no bound on the ramp
+STOP_TIGHTENING = 8  # checked steps a fault's stop design takes towards the e-stop limits (~3 ms of one core)
+TIGHTEN_GROWTH = 4.0  # at most this factor on deceleration and jerk per tightening step
+TIGHTEN_TOLERANCE = 2e-3  # relative room below which tightening ends
 RESTING_RAMP = (1e3, 1e6)  # 1/s, 1/s^2: the ramp when nothing moves (it is over within ~0.1 ms)
 
 
@@ -188,12 +191,16 @@ def ramp_peaks(ramp: StopRamp, sample: TrajectorySampler, rate: float = DESIGN_R
     return np.abs(axis_acceleration).max(axis=0), np.abs(axis_jerk).max(axis=0)
 
 
-def design_stop(start: float, sample: TrajectorySampler, a_stop: np.ndarray, j_stop: np.ndarray) -> StopRamp:
+def design_stop(
+    start: float, sample: TrajectorySampler, a_stop: np.ndarray, j_stop: np.ndarray, tightening: int = 0
+) -> StopRamp:
     """The shortest StopRamp from start whose every axis stays within (1 - DESIGN_MARGIN) a_stop and j_stop (k,),
     in a bounded number of evaluations (it runs in a control loop that shares a core with its peers): at constant
     speed the bounds a_stop / |v| and j_stop / |v| of the fastest axis; where the trajectories accelerate, lowered
     by their own peak accelerations and jerks over the window the ramp spans (conservative by up to ~2 x in
-    duration while the trajectory brakes); checked on the ramp, and scaled down if the check fails."""
+    duration while the trajectory brakes); checked on the ramp, and scaled down if the check fails. Then up to
+    tightening checked steps raise deceleration and jerk towards the limits the checked peaks leave (a fault's
+    stop takes them; an authority's ramp, redesigned every step, keeps the one-pass design)."""
     speed = np.abs(sample(np.array([start]))[0][0])
     moving = speed > RESTING_SPEED
     if not moving.any():
@@ -222,6 +229,35 @@ def design_stop(start: float, sample: TrajectorySampler, a_stop: np.ndarray, j_s
         if np.all(peak_a <= a_bound) and np.all(peak_j <= j_bound):
             break
         ramp = StopRamp(start, ramp.deceleration * 0.8, ramp.jerk * 0.8)
+    else:
+        return ramp
+    return tighten_stop(ramp, (peak_a, peak_j), sample, a_bound, j_bound, tightening)
+
+
+def tighten_stop(
+    ramp: StopRamp,
+    peaks: tuple[np.ndarray, np.ndarray],
+    sample: TrajectorySampler,
+    a_bound: np.ndarray,
+    j_bound: np.ndarray,
+    steps: int,
+) -> StopRamp:
+    """A shorter ramp than ramp (checked within a_bound and j_bound, its peaks given) in at most steps checks: the
+    deceleration and jerk scaled by the room the peaks leave; a step that fails the check is halved (in log)."""
+    factor = None  # the growth of (deceleration, jerk) to check next
+    for _ in range(steps):
+        if factor is None:
+            with np.errstate(divide="ignore"):
+                room = np.array([np.min(a_bound / peaks[0]), np.min(j_bound / peaks[1])])
+            factor = np.minimum(room, TIGHTEN_GROWTH)
+            if np.all(factor <= 1.0 + TIGHTEN_TOLERANCE):
+                break
+        candidate = StopRamp(ramp.start, ramp.deceleration * factor[0], ramp.jerk * factor[1])
+        candidate_peaks = ramp_peaks(candidate, sample)
+        if np.all(candidate_peaks[0] <= a_bound) and np.all(candidate_peaks[1] <= j_bound):
+            ramp, peaks, factor = candidate, candidate_peaks, None
+        else:
+            factor = np.sqrt(factor)
     return ramp
 
 

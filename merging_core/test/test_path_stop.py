@@ -11,6 +11,7 @@ from merging_core.path_stop import (
     JOIN_SCALES,
     STOP_GRID_NS,
     STOP_LEAD,
+    STOP_TIGHTENING,
     StopCommand,
     StoppingClock,
     StopRamp,
@@ -101,6 +102,29 @@ def test_designed_stop_is_close_to_the_shortest_any_axis_allows(trajectories, st
     # close it; see the README).
     cruising = np.abs(acceleration[0]).max() < 1e-9
     assert ramp.duration <= (1.0 + 2 * DESIGN_MARGIN if cruising else 2.2) * shortest + 0.003  # at rest: ~2 ms
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.floats(0.3, 7.5))
+def test_a_tightened_stop_stays_within_the_limits_and_is_never_longer(trajectories, stop_after):
+    """A fault's stop (STOP_TIGHTENING steps) is checked like the one-pass design, and never longer; where the
+    trajectory cruises both are within the margin of the bound, where it brakes the tightened one is shorter."""
+    model, _, held = trajectories
+    a_stop, j_stop = model.axis_limit("a_stop"), model.axis_limit("j_stop")
+    start = START + stop_after
+    one_pass = design_stop(start, sampler(held), a_stop, j_stop)
+    ramp = design_stop(start, sampler(held), a_stop, j_stop, STOP_TIGHTENING)
+    peak_a, peak_j = ramp_peaks(ramp, sampler(held), rate=20000.0)
+    assert np.all(peak_a <= a_stop * (1 + 1e-6)) and np.all(peak_j <= j_stop * (1 + 1e-6))
+    assert ramp.duration <= one_pass.duration * (1 + 1e-12)
+    velocity, acceleration, _ = sampler(held)(np.array([start]))
+    shortest = max(
+        minimum_stop_time(v, a, sa, sj)
+        for v, a, sa, sj in zip(velocity[0], acceleration[0], a_stop, j_stop, strict=True)
+    )
+    # measured on the default plan: <= 1.26 x the bound (just before the alignment's end, the trajectory braking at
+    # a_max), against 1.76 x for the one-pass design; the ramp family (kappa_ddot -J, 0, +J) limits it there
+    assert ramp.duration <= 1.3 * shortest + 0.003
 
 
 def test_ramp_is_continuous_and_ends_at_its_standstill():
