@@ -11,6 +11,7 @@
   <exec_depend>merging_interfaces</exec_depend>
   <exec_depend>merging_core</exec_depend>
   <exec_depend>merging_ros</exec_depend>
+  <exec_depend>merging_panel</exec_depend>
   <exec_depend>merging_planner_node</exec_depend>
   <exec_depend>merging_axis_driver</exec_depend>
   <exec_depend>merging_sim</exec_depend>

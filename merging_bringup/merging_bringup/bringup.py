@@ -15,6 +15,7 @@ import numpy as np
 
 from merging_core.pose import parse_mm_zxz_deg
 from merging_core.system_model import default_model_path, load_model
+from merging_panel import DEFAULT_PORT as PANEL_PORT
 
 from .merge_client import MergeClient
 from .processes import System
@@ -25,6 +26,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--config", default=str(default_model_path()), help="system YAML")
     parser.add_argument("--part-pose", default="20,-15,10,0,0,0", help="initial part pose X,Y,Z mm,PSI,THETA,PHI deg")
     parser.add_argument("--bags", default="bags", type=Path, help="folder for the recorded bag")
+    parser.add_argument("--panel", action="store_true", help="start the operator panel (merging-panel) with the cell")
+    parser.add_argument("--panel-port", type=int, default=PANEL_PORT, help="its port on 127.0.0.1")
+    parser.add_argument("--token-file", type=Path, help="the panel's operator token file (Execute and Stop need it)")
     args = parser.parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     model = load_model(args.config)
@@ -32,7 +36,10 @@ def main(argv: list[str] | None = None) -> int:
     run = datetime.utcnow().strftime("merge_%Y%m%d_%H%M%S")
     log_dir = args.bags.resolve() / f"{run}_logs"
     log_dir.mkdir(parents=True)
-    system = System(model, args.config, initial, args.bags.resolve(), run, log_dir)
+    system = System(
+        model, args.config, initial, args.bags.resolve(), run, log_dir,
+        panel_port=args.panel_port if args.panel else None, panel_token_file=args.token_file,
+    )  # fmt: skip
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
@@ -42,6 +49,8 @@ def main(argv: list[str] | None = None) -> int:
         client.wait_ready([p.name for p in model.positioners])
         print(f"cell ready ({len(system.nodes)} processes, part at {np.round(initial.position * 1e3, 3)} mm); "
               f"recording into {system.bag_directory}; Ctrl-C stops")  # fmt: skip
+        if system.panel_address is not None:
+            print(f"operator panel: {system.panel_address}")
         while not stop.wait(0.5):
             if system.crashed():
                 print(f"node process(es) ended: {system.crashed()}", file=sys.stderr)

@@ -25,6 +25,7 @@ from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import MergeRequest
 from merging_interfaces.srv import PlanMerge
+from merging_panel import DEFAULT_PORT as PANEL_PORT
 from merging_ros.conversions import pose_to_msg, seconds
 from merging_sim.sim_faults import CANOPEN_FAULTS
 
@@ -92,6 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
         choices=BACKENDS,
         help="how the drivers reach the drives: sim (ROS topics) or cia402 (CANopen on emulated buses)",
     )
+    parser.add_argument("--panel", action="store_true", help="start the operator panel (merging-panel) with the cell")
+    parser.add_argument("--panel-port", type=int, default=PANEL_PORT, help="its port on 127.0.0.1")
     return parser
 
 
@@ -169,8 +172,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     log_dir.mkdir(parents=True)
     system = System(
-        model, args.config, initial, args.bags.resolve(), run, log_dir, drive_faults(injections), args.backend
-    )
+        model, args.config, initial, args.bags.resolve(), run, log_dir, drive_faults(injections), args.backend,
+        panel_port=args.panel_port if args.panel else None,
+    )  # fmt: skip
     print(
         f"merging demo: part at {MISALIGNMENT_MM} mm, XYZ {MISALIGNMENT_DEG} deg from the nominal pose; "
         f"ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}"
@@ -183,6 +187,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         client = MergeClient()
         client.wait_ready([p.name for p in model.positioners])
+        if system.panel_address is not None:
+            print(f"operator panel: {system.panel_address}")
         print("system ready; executing the merge from the measured part pose")
         goal = ExecuteMerge.Goal(request=merge_request(args.profile, 0.005, 0.002).request)
         goal.request.target_pose = pose_to_msg(nominal)

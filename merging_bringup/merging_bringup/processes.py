@@ -114,6 +114,9 @@ class System:
     # of every process (e.g. DDS discovery across hosts: ROS_DISCOVERY_SERVER)
     launch_prefix: dict[str, list[str]] = field(default_factory=dict)
     environment: dict[str, str] = field(default_factory=dict)
+    # the operator panel (merging-panel) on 127.0.0.1:panel_port when set, its token file (Execute/Stop) if any
+    panel_port: int | None = None
+    panel_token_file: Path | None = None
     nodes: list[NodeProcess] = field(default_factory=list)
     caller_cpus: set[int] = field(default_factory=set)  # the calling process's CPUs before start()
 
@@ -200,6 +203,13 @@ class System:
                     "merging_axis_driver",
                 )
             )
+        if self.panel_port is not None:
+            panel = ["merging-panel", "--port", str(self.panel_port), "--bags", str(self.bag_root)]
+            panel += ["--config", self.system_file]
+            panel += [] if self.panel_token_file is None else ["--token-file", str(self.panel_token_file)]
+            self.nodes.append(
+                NodeProcess("panel", [*panel, "--ros-args", *in_cell], self.log_dir, other_cpus, "merging_panel")
+            )
         self.nodes.append(
             NodeProcess(
                 "planner",
@@ -211,6 +221,10 @@ class System:
         )
         for node in self.nodes:
             node.prefix, node.environment = self.launch_prefix.get(node.name, []), self.environment
+
+    @property
+    def panel_address(self) -> str | None:
+        return None if self.panel_port is None else f"http://127.0.0.1:{self.panel_port}/"
 
     @property
     def bag_directory(self) -> Path:

@@ -32,6 +32,14 @@ PART_POSE_TOPIC = "part/pose"  # geometry_msgs/PoseStamped, measured (simulated)
 BALL_JOINT_FORCES_TOPIC = "part/ball_joint_forces"  # merging_interfaces/BallJointForces
 # Coordinated path-consistent stops (merging_interfaces/PathStop): any driver or the planner publishes, all obey.
 PATH_STOP_TOPIC = "merging/path_stop"
+# Every command an operator panel sends (merging_interfaces/OperatorCommand), kept for a recorder that joins late
+OPERATOR_COMMANDS_TOPIC = "operator/commands"
+OPERATOR_COMMANDS_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1000,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 # diagnostic_msgs/DiagnosticArray, as monitoring tools read them (/diagnostics in the root namespace)
 DIAGNOSTICS_TOPIC = "diagnostics"
 # For 3D viewers (merging_bringup.cell_view_node): tf2_msgs/TFMessage and visualization_msgs/MarkerArray

@@ -1,0 +1,188 @@
+"""The operator panel in a real browser (Playwright driving Debian's chromium, headless) against the running cell
+with the panel started by the launcher and an operator token set: the live view, a refused preview, Execute
+refused without the token, Preview then Execute to the target, Stop during a merge, and every command recorded in
+the bag with its origin. Screenshots of each state are kept in the test's folder (screenshots/)."""
+
+import re
+import time
+
+import numpy as np
+import psutil
+import pytest
+from playwright.sync_api import expect, sync_playwright
+from rosbags.highlevel import AnyReader
+
+from merging_bringup.demo import MISALIGNMENT_DEG, MISALIGNMENT_MM
+from merging_bringup.merge_client import MergeClient
+from merging_bringup.processes import System, free_ports
+from merging_core.pose import Pose
+from merging_core.system_model import default_model_path, load_model
+from merging_ros.topics import OPERATOR_COMMANDS_TOPIC
+from tests.bag_checks import assert_strict_mcap
+
+pytestmark = pytest.mark.system
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_FLAGS = [  # a closed network: no background connections, no component updates
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+TOKEN = "operator-token-for-the-panel-test"
+MERGE_TIMEOUT = 60_000  # ms
+
+
+@pytest.fixture(scope="module")
+def cell(tmp_path_factory):
+    model = load_model(default_model_path())
+    initial = Pose.from_xyz_angles(np.array(MISALIGNMENT_MM) * 1e-3, np.radians(MISALIGNMENT_DEG))
+    root = tmp_path_factory.mktemp("panel")
+    token_file = root / "token"
+    token_file.write_text(TOKEN + "\n")
+    port = free_ports(1)[0]
+    system = System(
+        model, str(default_model_path()), initial, root, "panel_run", root, panel_port=port, panel_token_file=token_file
+    )
+    system.start()
+    client = MergeClient("panel_test")
+    client.system, client.root, client.exit_codes = system, root, None
+    try:
+        client.wait_ready([p.name for p in model.positioners])
+        client.wait_until(lambda: client.recorded([OPERATOR_COMMANDS_TOPIC]), 30.0, "the recorder on operator/commands")
+        yield client
+    finally:
+        stop_cell(client)
+    assert all(code == 0 for code in client.exit_codes.values()), client.exit_codes
+
+
+def stop_cell(cell) -> None:
+    """Close the client and stop every node (once): the bag is complete afterwards."""
+    if cell.exit_codes is None:
+        cell.close()
+        cell.exit_codes = cell.system.stop()
+
+
+@pytest.fixture(scope="module")
+def page(cell):
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_FLAGS)
+        view = browser.new_page(viewport={"width": 1400, "height": 1000})
+        started = time.perf_counter()
+        view.goto(cell.system.panel_address, wait_until="load")
+        print(f"panel page loaded in {(time.perf_counter() - started) * 1e3:.0f} ms")
+        view.screenshots = cell.root / "screenshots"
+        view.screenshots.mkdir()
+        yield view
+        browser.close()
+
+
+def shot(page, name: str) -> None:
+    page.screenshot(path=str(page.screenshots / f"{name}.png"), full_page=True)
+
+
+def number(text: str, unit: str) -> float:
+    return float(re.search(rf"(-?[0-9.]+) {unit}", text).group(1))
+
+
+def test_the_page_shows_all_four_positioners_live(cell, page):
+    for name in ("positioner_1", "positioner_2", "positioner_3", "positioner_4"):
+        expect(page.locator(f"#pos-{name} .state")).to_have_text("IDLE", timeout=10_000)
+    expect(page.locator("#pos-positioner_4 .margin")).to_contain_text("heartbeat margin")
+    expect(page.locator("#backend")).to_have_text("backend: sim", timeout=10_000)
+    expect(page.locator("#role")).to_have_text("role: viewer")
+    count = int(page.locator("#live").get_attribute("data-count"))
+    panel = psutil.Process(cell.system.node("panel").process.pid)
+    panel.cpu_percent()
+    page.wait_for_timeout(2000)
+    updates = int(page.locator("#live").get_attribute("data-count")) - count
+    print(f"live view: {updates / 2:.1f} updates/s; panel process {panel.cpu_percent():.1f} % of one core")
+    assert updates >= 10  # >= 5 Hz
+    expect(page.locator("#axis-positioner_2_z .position")).not_to_have_text("–")
+    shot(page, "live")
+
+
+def test_an_out_of_stroke_target_is_refused_at_its_field_and_nothing_moves(cell, page):
+    before = cell.part_pose
+    page.fill("[name=target]", "900,0,0,0,0,0")
+    page.click("#preview")
+    expect(page.locator("#error-target")).to_contain_text("OUT_OF_STROKE", timeout=20_000)
+    expect(page.locator("#execute")).to_be_disabled()
+    shot(page, "refused_preview")
+    page.wait_for_timeout(500)
+    assert cell.part_pose.distance_to(before)[0] < 1e-6
+    expect(page.locator("#pos-positioner_1 .state")).to_have_text("IDLE")
+
+
+def preview(page, target: str) -> None:
+    page.fill("[name=target]", target)
+    page.click("#preview")
+    expect(page.locator("#plan-summary")).to_contain_text("verified", timeout=20_000)
+    expect(page.locator("#plot .main-svg").first).to_be_visible()
+    expect(page.locator("#execute")).to_be_enabled()
+
+
+def test_without_the_token_execute_is_refused_and_nothing_moves(cell, page):
+    before = cell.part_pose
+    preview(page, "0,0,0,0,0,0")
+    page.once("dialog", lambda dialog: dialog.accept())
+    page.click("#execute")
+    expect(page.locator("#error-form")).to_contain_text("refused (403)", timeout=10_000)
+    shot(page, "execute_refused")
+    page.wait_for_timeout(1000)
+    assert cell.part_pose.distance_to(before)[0] < 1e-6
+    expect(page.locator("#pos-positioner_3 .state")).to_have_text("IDLE")
+
+
+def test_preview_then_execute_ends_at_the_target_and_the_page_says_so(cell, page):
+    page.fill("#token", TOKEN)
+    expect(page.locator("#role")).to_have_text("role: operator")
+    preview(page, "0,0,0,0,0,0")
+    shot(page, "preview")
+    questions = []
+    page.once("dialog", lambda dialog: (questions.append(dialog.message), dialog.accept()))
+    page.click("#execute")
+    expect(page.locator("#stop")).to_be_visible(timeout=10_000)
+    shot(page, "executing")
+    expect(page.locator("#merge-phase")).to_have_text("SUCCESSFUL", timeout=MERGE_TIMEOUT)
+    assert re.search(r"Execute the merge of [0-9.]+ s to the target 0,0,0,0,0,0", questions[0]), questions
+    result = page.locator("#merge-result").inner_text()
+    assert number(result, "mm") <= 0.1 and number(result, "deg") <= 0.001, result
+    assert cell.part_pose.distance_to(Pose.identity())[0] <= 1e-4
+    expect(page.locator("#stop-banner")).to_be_hidden()
+    shot(page, "merged")
+
+
+def test_stop_during_a_merge_ends_in_a_coordinated_stop_shown_on_the_page(cell, page):
+    preview(page, "20,-15,10,0,0,0")
+    page.once("dialog", lambda dialog: dialog.accept())
+    page.click("#execute")
+    expect(page.locator("#pos-positioner_1 .state")).to_have_text("FOLLOWING", timeout=10_000)
+    page.wait_for_timeout(1500)
+    page.click("#stop")
+    banner = page.locator("#stop-banner")
+    expect(banner).to_contain_text("COORDINATED STOP", timeout=10_000)
+    expect(banner).to_contain_text("operator stop from the panel")
+    expect(page.locator("#merge-phase")).to_have_text("STOPPED", timeout=MERGE_TIMEOUT)
+    expect(page.locator("#pos-positioner_2 .state")).to_have_text("HOLDING")
+    shot(page, "stopped")
+
+
+def test_every_command_is_recorded_with_its_origin(cell, page):
+    """Last: the bag is read once the cell has stopped (the module's fixtures end with the recorder)."""
+    stop_cell(cell)
+    bag = cell.system.bag_directory
+    assert_strict_mcap(bag)
+    with AnyReader([bag]) as reader:
+        connections = [c for c in reader.connections if c.topic == "/" + OPERATOR_COMMANDS_TOPIC]
+        commands = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]
+    sent = [(c.command, c.accepted, c.origin) for c in commands]
+    operator, viewer = "merging-panel client 127.0.0.1 (operator)", "merging-panel client 127.0.0.1 (viewer)"
+    assert ("preview", True, viewer) in sent
+    assert ("execute", False, viewer) in sent
+    assert ("execute", True, operator) in sent and ("stop", True, operator) in sent
+    refused = next(c for c in commands if c.command == "preview" and c.outcome.startswith("OUT_OF_STROKE"))
+    assert "target 900,0,0,0,0,0" in refused.detail
