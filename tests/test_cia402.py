@@ -117,4 +117,8 @@ def test_the_can_logs_show_sync_pdos_and_heartbeats_of_every_drive(cia402_run):
         assert bus.heartbeats[config.master_node_id] >= duration / config.heartbeat_period * 0.5
         for number in range(1, len(profile.RPDOS) + 1):
             assert bus.pdos[0x100 + 0x100 * number + node_ids[0]] >= 1
-        assert all(t > end and code == profile.EMCY_HEARTBEAT for t, _, code in bus.emergencies), bus.emergencies
+        early = [(round(t - start, 3), node, hex(code)) for t, node, code in bus.emergencies if t <= end]
+        assert not early and all(code == profile.EMCY_HEARTBEAT for *_, code in bus.emergencies), (
+            f"{positioner.name}: emergencies (s from the motion's start, node, code) before its end at "
+            f"{duration:.3f} s: {early}; all: {bus.emergencies}"
+        )
