@@ -48,7 +48,9 @@ def check_static_forces(model: SystemModel, static: np.ndarray, limits: np.ndarr
         )
 
 
-def bound_between_samples(values: np.ndarray) -> np.ndarray:
-    """(12,) bound of |values| along the whole path from (n, 12) samples: the largest sample plus the largest step
-    between neighbours (twice what a function with that slope can rise between two samples)."""
-    return np.abs(values).max(axis=0) + np.abs(np.diff(values, axis=0)).max(axis=0, initial=0.0)
+def bound_between_neighbours(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(n - 1, 12) lower and upper bounds of values (n, 12 samples) over each interval between neighbours: the
+    interval's extreme sample extended by its step (twice what a function with that slope can add between them)."""
+    low, high = np.minimum(values[:-1], values[1:]), np.maximum(values[:-1], values[1:])
+    step = high - low
+    return low - step, high + step

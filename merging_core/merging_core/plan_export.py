@@ -2,35 +2,55 @@
 
 from __future__ import annotations
 
-import csv
-import io
 import json
+from collections.abc import Iterator
+from typing import TextIO
 
 import numpy as np
 
 from .planner import VerifiedPlan
 
 QUANTITIES = ("pos", "vel", "acc", "force")
+EXPORT_CHUNK = 20_000  # rows sampled and written at once
 
 
-def sample_columns(verified: VerifiedPlan) -> tuple[list[str], np.ndarray]:
-    """Header t, <joint>_pos, _vel, _acc, _force for every joint; rows at the verification samples (SI)."""
-    samples = verified.report.samples
-    names = verified.plan.model.joint_names
-    header = ["t"] + [f"{joint}_{quantity}" for joint in names for quantity in QUANTITIES]
-    stacked = np.stack(
-        [samples.axis_position, samples.axis_velocity, samples.axis_acceleration, samples.axis_force], -1
-    )
-    return header, np.column_stack([samples.time, stacked.reshape(len(samples.time), -1)])
+def sample_header(verified: VerifiedPlan) -> list[str]:
+    """t, then <joint>_pos, _vel, _acc, _force for every joint (SI)."""
+    return ["t"] + [f"{joint}_{quantity}" for joint in verified.plan.model.joint_names for quantity in QUANTITIES]
 
 
-def to_csv(verified: VerifiedPlan) -> str:
-    header, rows = sample_columns(verified)
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(header)
-    writer.writerows([[repr(float(v)) for v in row] for row in rows])
-    return buffer.getvalue()
+def sample_rows(verified: VerifiedPlan) -> Iterator[np.ndarray]:
+    """The plan at the verification times, EXPORT_CHUNK rows (n, 49) at a time: memory does not grow with the
+    plan's length."""
+    plan, report = verified.plan, verified.report
+    times = np.unique(np.concatenate([plan.sample_times(report.sample_rate), report.points.time]))
+    for first in range(0, len(times), EXPORT_CHUNK):
+        samples = plan.sample(times[first : first + EXPORT_CHUNK])
+        stacked = np.stack(
+            [samples.axis_position, samples.axis_velocity, samples.axis_acceleration, samples.axis_force], -1
+        )
+        yield np.column_stack([samples.time, stacked.reshape(len(samples.time), -1)])
+
+
+def write_csv(verified: VerifiedPlan, stream: TextIO) -> None:
+    """The samples as CSV, every value as Python's shortest repr of its double (round-trips exactly)."""
+    stream.write(",".join(sample_header(verified)) + "\n")
+    for rows in sample_rows(verified):
+        stream.write("\n".join(",".join(map(repr, row)) for row in rows.tolist()) + "\n")
+
+
+def write_json(verified: VerifiedPlan, stream: TextIO) -> None:
+    """The summary (summary_dict) and the samples as {"columns": header, "rows": [[t, ...], ...]}, row by row."""
+    document = summary_dict(verified)
+    document["samples"] = {"columns": sample_header(verified), "rows": []}
+    head, tail = json.dumps(document).rsplit("[]", 1)
+    stream.write(head + "[")
+    separator = ""
+    for rows in sample_rows(verified):
+        for row in rows.tolist():
+            stream.write(separator + "[" + ",".join(map(repr, row)) + "]")
+            separator = ","
+    stream.write("]" + tail)
 
 
 def summary_dict(verified: VerifiedPlan) -> dict:
@@ -71,13 +91,6 @@ def summary_dict(verified: VerifiedPlan) -> dict:
 
 def _plain(value):
     return [float(v) for v in value] if isinstance(value, list) else float(value)
-
-
-def to_json(verified: VerifiedPlan) -> str:
-    header, rows = sample_columns(verified)
-    document = summary_dict(verified)
-    document["samples"] = {name: rows[:, k].tolist() for k, name in enumerate(header)}
-    return json.dumps(document)
 
 
 AXIS_TABLE_FIELDS = (

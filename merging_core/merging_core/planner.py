@@ -62,11 +62,17 @@ def _check_stroke(model: SystemModel, path: GeodesicPath, phase: str, samples: i
 
 
 def _alignment_scaling(model: SystemModel, path: GeodesicPath, spec: MergeSpec) -> QuinticScaling | SCurveScaling:
-    if spec.profile == "quintic":
-        shortest = closed_form_quintic_duration(model, quintic_bounds(model, path)) * (1.0 + QUINTIC_MARGIN)
-    else:
-        scaling = time_optimal_scaling(model, path)
+    """The alignment's time scaling: the quintic, or for time_optimal the S-curve, unless a force limit bounds the
+    S-curve and the quintic is shorter (the S-curve's constant bounds hold along the whole path; where a force
+    limit binds at one end only, the quintic's can be less): time_optimal is never slower than the quintic."""
+    use_quintic = spec.profile == "quintic"
+    if not use_quintic:
+        scaling, force_bound = time_optimal_scaling(model, path)
         shortest = scaling.duration
+    if use_quintic or force_bound:
+        quintic = closed_form_quintic_duration(model, quintic_bounds(model, path)) * (1.0 + QUINTIC_MARGIN)
+        use_quintic = use_quintic or quintic < shortest
+        shortest = quintic if use_quintic else shortest
     if spec.duration > 0.0 and spec.duration < shortest:
         raise PlanningError(
             ErrorCode.INVALID_DURATION,
@@ -74,7 +80,7 @@ def _alignment_scaling(model: SystemModel, path: GeodesicPath, spec: MergeSpec) 
             "allowed by the axis limits",
         )
     duration = spec.duration if spec.duration > 0.0 else shortest
-    if spec.profile == "quintic":
+    if use_quintic:
         return QuinticScaling(duration)
     return SCurveScaling(scaling.v_max, scaling.a_max, scaling.j_max, time_scale=duration / scaling.unscaled_duration)
 
@@ -103,7 +109,9 @@ def plan_merge(
         docking = GeodesicPath(model, standoff, spec.target)
         _check_stroke(model, docking, "dock")
         cap = spec.creep_speed / spec.standoff_distance
-        segments.append(PlanSegment("dock", docking, time_optimal_scaling(model, docking, velocity_cap=cap), start))
+        segments.append(
+            PlanSegment("dock", docking, time_optimal_scaling(model, docking, velocity_cap=cap).scaling, start)
+        )
     if not segments:
         raise PlanningError(
             ErrorCode.INVALID_POSE,

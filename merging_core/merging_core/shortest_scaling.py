@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from .errors import ErrorCode, PlanningError
-from .force_terms import bound_between_samples, check_static_forces, force_terms
+from .force_terms import bound_between_neighbours, check_static_forces, force_terms
 from .geodesic_path import GeodesicPath
 from .system_model import SystemModel
 from .time_scaling import QuinticScaling, SCurveScaling
@@ -19,36 +20,55 @@ QUINTIC_MARGIN = 1e-6  # relative, covers the peaks between grid samples
 # relative: the S-curve keeps this far inside v, a and jerk limits, which covers the drivers' interpolation of the
 # trajectory points (its jerk departs from the plan's by ~1e-9 relative on a rotating path)
 S_CURVE_MARGIN = 1e-6
-FORCE_GRID = 129  # path samples for the S-curve's force bounds (bounded between them: bound_between_samples)
+FORCE_GRID = 129  # path samples for the S-curve's force bounds (bounded between them: bound_between_neighbours)
 
 
-def time_optimal_scaling(model: SystemModel, path: GeodesicPath, velocity_cap: float = math.inf) -> SCurveScaling:
+class ShortestSCurve(NamedTuple):
+    scaling: SCurveScaling
+    force_bound: bool  # the force limits, not the axes' acceleration limits, bound s_ddot
+
+
+def time_optimal_scaling(model: SystemModel, path: GeodesicPath, velocity_cap: float = math.inf) -> ShortestSCurve:
     """The S-curve of s with the largest constant (s_dot, s_ddot, s_dddot) bounds that keep every axis within its
-    v, a, jerk and force limits at every s (conservative in the curvature terms, which are ~1e-3 of the total)."""
+    v, a, jerk and force limits at every s (conservative in the curvature terms, which are ~1e-3 of the total). The
+    force bound holds interval by interval: the static, acceleration and velocity terms of one interval together
+    (path-wide maxima of each, which sit at different s, made force-binding plans up to 5 x the quintic's time)."""
     v, a, j = (model.axis_limit(name) * (1.0 - S_CURVE_MARGIN) for name in ("v_max", "a_max", "j_max"))
     f = model.axis_limit("f_max")
     d1, d2, d3 = path.derivative_bounds()
     terms = force_terms(model, path, np.linspace(0.0, 1.0, FORCE_GRID))
     check_static_forces(model, terms.static, f)
-    static, accel, velocity = (bound_between_samples(x) for x in (terms.static, terms.accel, terms.velocity))
-    if np.any(static >= f):
-        axis = int(np.argmax(static / f))
+    (static_low, static_high), (accel_low, accel_high), (velocity_low, velocity_high) = (
+        bound_between_neighbours(x) for x in (terms.static, terms.accel, terms.velocity)
+    )
+    accel = np.maximum(np.abs(accel_low), np.abs(accel_high))
+    reached = np.maximum(static_high / f, -static_low / f)
+    if np.any(reached >= 1.0):
+        interval, axis = np.unravel_index(np.argmax(reached), reached.shape)
+        load = (
+            static_high[interval, axis] if static_high[interval, axis] / f[axis] >= 1.0 else static_low[interval, axis]
+        )
         raise PlanningError(
             ErrorCode.INFEASIBLE_LIMITS,
-            f"{model.joint_names[axis]}: static load up to {static[axis]:.1f} N along the path (bound between "
+            f"{model.joint_names[axis]}: static load up to {abs(load):.1f} N along the path (bound between "
             f"{FORCE_GRID} samples) reaches its force limit {f[axis]:.1f} N; no motion can respect it",
         )
+    pushing = accel > 0.0
+    divisor = np.where(pushing, accel, 1.0)
     moving = d1 > 0.0
     sd = min(velocity_cap, float(np.min(v[moving] / d1[moving])))
     with np.errstate(divide="ignore"):
         sd = min(sd, float(np.min(np.sqrt(0.5 * a / d2))))
     for _ in range(200):
         sdd_axes = (a - d2 * sd**2)[moving] / d1[moving]
-        sdd_force = np.where(accel > 0.0, (f - static - velocity * sd**2) / np.where(accel > 0.0, accel, 1.0), np.inf)
+        # at each interval of the path, both signs of s_ddot with the velocity term at its worst for s_dot <= sd
+        room_up = f - static_high - np.maximum(velocity_high, 0.0) * sd**2
+        room_down = f + static_low + np.minimum(velocity_low, 0.0) * sd**2
+        sdd_force = np.where(pushing, np.minimum(room_up, room_down) / divisor, np.inf)
         sdd = float(min(sdd_axes.min(), sdd_force.min()))
         sddd = float(np.min((j - 3.0 * d2 * sd * sdd - d3 * sd**3)[moving] / d1[moving])) if sdd > 0.0 else -1.0
         if sdd > 0.0 and sddd > 0.0:
-            return SCurveScaling(sd, sdd, sddd)
+            return ShortestSCurve(SCurveScaling(sd, sdd, sddd), bool(sdd_force.min() < sdd_axes.min()))
         sd *= 0.5
     raise PlanningError(
         ErrorCode.INFEASIBLE_LIMITS, "no time scaling satisfies the acceleration, jerk and force limits"

@@ -4,6 +4,7 @@ drivers execute, the trajectory points interpolated as they interpolate them; |F
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -20,6 +21,8 @@ POINT_PERIOD = 0.1  # s, longest interval between published trajectory points
 LIMIT_TOLERANCE = 1e-9  # relative
 POSE_TOLERANCE = 1e-9  # m and rad
 RIGIDITY_TOLERANCE = 1e-9  # m
+VERIFY_CHUNK = 20_000  # samples checked at once (~60 MB of arrays)
+AXIS_PEAK_MAXIMA = ("max_position", "velocity", "acceleration", "jerk", "force")
 
 
 @dataclass(frozen=True)
@@ -53,20 +56,23 @@ class VerificationReport:
     final_position_error: float  # m
     final_orientation_error: float  # rad
     max_distance_error: float  # m, ball-joint-to-ball-joint distance change
-    samples: PlanSamples  # the analytic plan at the verification times
     points: PlanSamples  # the trajectory points the drivers receive
     reference: str  # what the kinematic checks were made on
 
 
 def executed_reference(points: PlanSamples, times: np.ndarray) -> ExecutedReference:
-    """The points' quintic interpolation at times, plus each piece's end (the jerk's left limit at every point)."""
+    """The points' quintic interpolation at times (s)."""
     knots = points.time
     q, v, a = points.axis_position, points.axis_velocity, points.axis_acceleration
-    inside = sample_points(knots, q, v, a, times)
+    return ExecutedReference(times, *sample_points(knots, q, v, a, times))
+
+
+def piece_ends(points: PlanSamples) -> ExecutedReference:
+    """Each interpolated piece at its end: the jerk's left limit at every point but the first."""
+    knots = points.time
+    q, v, a = points.axis_position, points.axis_velocity, points.axis_acceleration
     steps = np.diff(knots)
-    ends = quintic_hermite(q[:-1], v[:-1], a[:-1], q[1:], v[1:], a[1:], steps, steps)
-    joined = [np.concatenate([x, y]) for x, y in zip(inside, ends, strict=True)]
-    return ExecutedReference(np.concatenate([times, knots[1:]]), *joined)
+    return ExecutedReference(knots[1:], *quintic_hermite(q[:-1], v[:-1], a[:-1], q[1:], v[1:], a[1:], steps, steps))
 
 
 def _check_limit(model, name: str, unit: str, values: np.ndarray, limits: np.ndarray, times: np.ndarray) -> None:
@@ -81,17 +87,10 @@ def _check_limit(model, name: str, unit: str, values: np.ndarray, limits: np.nda
         )
 
 
-def verify_plan(plan: Plan, rate: float = 1000.0, point_period: float = POINT_PERIOD) -> VerificationReport:
-    """Raise PlanningError(VERIFICATION_FAILED) naming axis, limit, time and amount; else return the peaks.
-    The kinematic checks are made on the executed reference of the points every <= point_period s."""
-    if rate < 1000.0:
-        raise ValueError(f"verification rate must be >= 1000 Hz, got {rate}")
-    model = plan.model
-    points = plan.sample(plan.knot_times(point_period))
-    samples = plan.sample(np.unique(np.concatenate([plan.sample_times(rate), points.time])))
-    executed = executed_reference(points, samples.time)
-    times = executed.time
-    q = executed.position
+def _check_reference(model, executed: ExecutedReference) -> tuple[AxisPeaks, float]:
+    """Stroke, v, a, jerk and rigidity of one stretch of the executed reference; its peaks (force: zeros) and its
+    largest ball-joint distance change (m)."""
+    times, q = executed.time, executed.position
     low, high = model.axis_limit("stroke_min"), model.axis_limit("stroke_max")
     for bound, values, side in ((low, -q + low, "below"), (high, q - high, "above")):
         sample, axis = np.unravel_index(np.argmax(values), values.shape)
@@ -102,22 +101,12 @@ def verify_plan(plan: Plan, rate: float = 1000.0, point_period: float = POINT_PE
                 f"{bound[axis]:.9g} m at t = {times[sample]:.4f} s",
             )
     checks = (
-        ("velocity", "m/s", executed.velocity, "v_max", times),
-        ("acceleration", "m/s^2", executed.acceleration, "a_max", times),
-        ("jerk", "m/s^3", executed.jerk, "j_max", times),
-        ("force", "N", samples.axis_force, "f_max", samples.time),
+        ("velocity", "m/s", executed.velocity, "v_max"),
+        ("acceleration", "m/s^2", executed.acceleration, "a_max"),
+        ("jerk", "m/s^3", executed.jerk, "j_max"),
     )
-    for name, unit, values, limit, at in checks:
-        _check_limit(model, name, unit, values, model.axis_limit(limit), at)
-
-    final = forward_kinematics(model, q[-1]).pose
-    position_error, orientation_error = final.distance_to(plan.target_pose)
-    if position_error > POSE_TOLERANCE or orientation_error > POSE_TOLERANCE:
-        raise PlanningError(
-            ErrorCode.VERIFICATION_FAILED,
-            f"final pose misses the target by {position_error:.3g} m and {orientation_error:.3g} rad "
-            f"(tolerance {POSE_TOLERANCE:g} m, {POSE_TOLERANCE:g} rad)",
-        )
+    for name, unit, values, limit in checks:
+        _check_limit(model, name, unit, values, model.axis_limit(limit), times)
     joints = (q.reshape(-1, 4, 3) + model.axis_bases)[:, :, None, :]
     distances = np.linalg.norm(joints - joints.transpose(0, 2, 1, 3), axis=-1)
     nominal = np.linalg.norm(model.ball_joints[:, None] - model.ball_joints[None], axis=-1)
@@ -135,20 +124,56 @@ def verify_plan(plan: Plan, rate: float = 1000.0, point_period: float = POINT_PE
         velocity=np.abs(executed.velocity).max(axis=0),
         acceleration=np.abs(executed.acceleration).max(axis=0),
         jerk=np.abs(executed.jerk).max(axis=0),
-        force=np.abs(samples.axis_force).max(axis=0),
+        force=np.zeros(q.shape[1]),
     )
+    return peaks, float(distance_error.max())
+
+
+def _merged(a: AxisPeaks, b: AxisPeaks) -> AxisPeaks:
+    return AxisPeaks(
+        np.minimum(a.min_position, b.min_position),
+        *(np.maximum(getattr(a, name), getattr(b, name)) for name in AXIS_PEAK_MAXIMA),
+    )
+
+
+def verify_plan(plan: Plan, rate: float = 1000.0, point_period: float = POINT_PERIOD) -> VerificationReport:
+    """Raise PlanningError(VERIFICATION_FAILED) naming axis, limit, time and amount; else return the peaks.
+    The kinematic checks are made on the executed reference of the points every <= point_period s. The samples
+    are checked VERIFY_CHUNK at a time: memory does not grow with the plan's length."""
+    if rate < 1000.0:
+        raise ValueError(f"verification rate must be >= 1000 Hz, got {rate}")
+    model = plan.model
+    points = plan.sample(plan.knot_times(point_period))
+    times = np.unique(np.concatenate([plan.sample_times(rate), points.time]))
+    peaks, distance_error = _check_reference(model, piece_ends(points))
+    f_max = model.axis_limit("f_max")
+    for first in range(0, len(times), VERIFY_CHUNK):
+        chunk = times[first : first + VERIFY_CHUNK]
+        executed = executed_reference(points, chunk)
+        chunk_peaks, chunk_distance = _check_reference(model, executed)
+        forces = plan.sample(chunk).axis_force
+        _check_limit(model, "force", "N", forces, f_max, chunk)
+        chunk_peaks = dataclasses.replace(chunk_peaks, force=np.abs(forces).max(axis=0))
+        peaks, distance_error = _merged(peaks, chunk_peaks), max(distance_error, chunk_distance)
+    final = forward_kinematics(model, executed.position[-1]).pose
+    position_error, orientation_error = final.distance_to(plan.target_pose)
+    if position_error > POSE_TOLERANCE or orientation_error > POSE_TOLERANCE:
+        raise PlanningError(
+            ErrorCode.VERIFICATION_FAILED,
+            f"final pose misses the target by {position_error:.3g} m and {orientation_error:.3g} rad "
+            f"(tolerance {POSE_TOLERANCE:g} m, {POSE_TOLERANCE:g} rad)",
+        )
     reference = (
         f"the executed reference: {len(points.time)} trajectory points (every <= {point_period:g} s and at every jerk "
         f"switch) interpolated by quintic splines as the drivers do, at {rate:.0f} Hz"
     )
     return VerificationReport(
         rate,
-        len(times),
+        len(times) + len(points.time) - 1,
         peaks,
         position_error,
         orientation_error,
-        float(distance_error.max()),
-        samples,
+        distance_error,
         points,
         reference,
     )

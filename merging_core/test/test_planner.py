@@ -68,7 +68,7 @@ def test_closed_form_quintic_duration_equals_bisection(model, small_correction, 
 def test_shared_time_scaling_keeps_the_part_rigid(model, offset, angle, profile):
     initial = Pose.from_xyz_angles(offset, angle)
     verified = plan_merge(model, MergeSpec(initial, Pose.identity(), profile))
-    samples = verified.report.samples
+    samples = verified.plan.sample(verified.plan.sample_times(1000.0))
     rng = np.random.default_rng(0)
     for k in rng.integers(0, len(samples.time), 20):
         result = forward_kinematics(model, samples.axis_position[k])
@@ -134,7 +134,7 @@ def test_docking_phase_is_straight_and_at_creep_speed(model, small_correction):
     plan = verified.plan
     assert [segment.phase for segment in plan.segments] == ["align", "dock"]
     np.testing.assert_allclose(verified.standoff_pose.position, [0.0, -0.01, 0.0], atol=1e-15)
-    samples = verified.report.samples
+    samples = verified.plan.sample(verified.plan.sample_times(1000.0))
     docking = samples.segment == 1
     velocity = samples.axis_velocity[docking].reshape(-1, 4, 3)
     np.testing.assert_allclose(velocity[:, :, [0, 2]], 0.0, atol=1e-15)

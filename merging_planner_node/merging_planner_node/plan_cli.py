@@ -10,7 +10,7 @@ import numpy as np
 
 from merging_core.cli_arguments import attach_signed_values, docking_axis
 from merging_core.errors import PlanningError
-from merging_core.plan_export import summary_text, to_csv, to_json
+from merging_core.plan_export import summary_text, write_csv, write_json
 from merging_core.planner import PROFILES, MergeSpec, plan_merge
 from merging_core.pose import Pose, parse_mm_zxz_deg, parse_si_quaternion
 from merging_core.system_model import ConfigError, default_model_path, load_model
@@ -64,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"merging-plan: cannot plan (error {int(error.code)}): {error.message}", file=sys.stderr)
         return 1
     if args.output:
-        args.output.write_text(to_csv(verified) if args.format == "csv" else to_json(verified))
+        with args.output.open("w") as stream:
+            (write_csv if args.format == "csv" else write_json)(verified, stream)
     print(summary_text(verified))
     if args.output:
         print(f"plan written to {args.output} ({args.format}, SI units)")
