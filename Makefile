@@ -4,7 +4,7 @@ SHELL := /bin/bash
 
 VENV_STAMP := .venv/.installed
 BUILD_STAMP := install/.built
-PACKAGES := tf2_msgs merging_interfaces merging_core merging_ros merging_planner_node merging_axis_driver merging_sim merging_bringup merging_panel
+PACKAGES := tf2_msgs merging_interfaces merging_core merging_ros merging_planner_node merging_axis_driver merging_sim merging_bringup merging_panel merging_metrology
 PACKAGE_FILES := $(shell find $(PACKAGES) -type f -not -path '*/__pycache__/*' -not -path '*/.pytest_cache/*' -not -name '*.egg-info' 2>/dev/null)
 ENV := source ./env.sh &&
 ARGS ?=

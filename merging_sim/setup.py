@@ -23,6 +23,7 @@ setup(
         "console_scripts": [
             "part_sim_node = merging_sim.part_sim_node:main",
             "merging-can-bus = merging_sim.can_bus_host:main",
+            "laser_tracker_node = merging_sim.laser_tracker_node:main",
         ],
     },
 )

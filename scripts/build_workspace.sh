@@ -7,6 +7,6 @@ cd "$root"
 source .venv/bin/activate
 export AMENT_PREFIX_PATH="$root/.venv" CMAKE_PREFIX_PATH="$root/.venv"
 colcon --log-base log build --symlink-install \
-  --base-paths tf2_msgs merging_interfaces merging_core merging_ros merging_planner_node merging_axis_driver merging_sim merging_bringup merging_panel \
+  --base-paths tf2_msgs merging_interfaces merging_core merging_ros merging_planner_node merging_axis_driver merging_sim merging_bringup merging_panel merging_metrology \
   --event-handlers console_cohesion- summary+ \
   --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$root/.venv/bin/python"

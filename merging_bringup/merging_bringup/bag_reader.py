@@ -11,6 +11,7 @@ from mcap_ros2.decoder import DecoderFactory
 from merging_ros.conversions import seconds
 from merging_ros.diagnostics import level_value
 from merging_ros.topics import (
+    ALIGNMENT_ITERATIONS_TOPIC,
     BALL_JOINT_FORCES_TOPIC,
     CONTROLLER_STATE_TOPIC,
     DIAGNOSTICS_TOPIC,
@@ -52,6 +53,7 @@ class MergeRecording:
     reference_acceleration: dict[str, list] = field(default_factory=dict)
     # component (DiagnosticStatus.name) -> (stamp s, level, message, hardware_id) of each status it published
     diagnostics: dict[str, list] = field(default_factory=dict)
+    alignment_iterations: list = field(default_factory=list)  # AlignmentIteration of each move of a measured merge
 
 
 def mcap_file(bag: Path) -> Path:
@@ -93,6 +95,8 @@ def read_recording(bag: Path, namespace: str = "/") -> MergeRecording:
                 recording.reference_acceleration.setdefault(name, []).append(list(msg.reference.accelerations))
             elif relative == PLAN_EVENTS_TOPIC:
                 recording.plan_events.append(msg)
+            elif relative == ALIGNMENT_ITERATIONS_TOPIC:
+                recording.alignment_iterations.append(msg)
             elif relative == PATH_STOP_TOPIC and msg.path_deceleration > 0.0:  # requests are not stops
                 recording.path_stops.append((seconds(msg.header.stamp), msg.origin, msg.reason))
             elif leaf == DRIVE_COMMAND_TOPIC and msg.path_deceleration > 0.0 and not msg.stopping:

@@ -39,6 +39,8 @@ from .report import write_report
 MISALIGNMENT_MM = (20.0, -15.0, 10.0)
 MISALIGNMENT_DEG = (0.3, -0.2, 0.25)
 SETTLE_TIME = 2.0  # s after the planned end
+CALIBRATION_ERROR_MM = 0.5  # the simulated cell's calibration errors with --measured, per coordinate (estimate)
+MEASURED_TIMEOUT = 120.0  # s for a measured merge (a move and its measurement take ~5 s each)
 ROS_LOG_LINE = re.compile(r"^\[(\w+)\] \[([0-9.]+)\] (.*)$")  # rcutils' default console format: [LEVEL] [stamp] ...
 
 
@@ -93,6 +95,17 @@ def build_parser() -> argparse.ArgumentParser:
         choices=BACKENDS,
         help="how the drivers reach the drives: sim (ROS topics) or cia402 (CANopen on emulated buses)",
     )
+    parser.add_argument(
+        "--measured",
+        action="store_true",
+        help="measure and correct: the simulated cell off its YAML by calibration errors, a laser tracker, the pose "
+        "estimator, and /execute_merge in measured mode",
+    )
+    parser.add_argument(
+        "--calibration-error", type=float, default=CALIBRATION_ERROR_MM, help="mm, with --measured (per coordinate)"
+    )
+    parser.add_argument("--seed", type=int, help="of the calibration errors and the tracker's noise (default: random)")
+    parser.add_argument("--block-target", action="append", default=[], help="a target the tracker cannot see")
     parser.add_argument("--panel", action="store_true", help="start the operator panel (merging-panel) with the cell")
     parser.add_argument("--panel-port", type=int, default=PANEL_PORT, help="its port on 127.0.0.1")
     return parser
@@ -148,6 +161,33 @@ def execute_and_watch(
     return 0 if (stop is not None if expect_stop else within and stop is None) else 1
 
 
+def execute_measured(client: MergeClient, goal: ExecuteMerge.Goal, target: Pose, tolerance: GoalTolerance) -> int:
+    """Measure and correct through /execute_merge; print every move with what was measured after it and the
+    ground truth (the simulation's part pose, which the measured mode never reads); 0 when the ground truth ends
+    within tolerance."""
+    goal.measured, goal.max_corrections = True, -1
+    _, result = client.start_merge(goal)
+    client.wait_until(result.done, MEASURED_TIMEOUT, "the measured merge's result")
+    executed = result.result().result
+    for iteration in executed.iterations:
+        estimate = iteration.measured
+        print(
+            f"move {iteration.iteration}: correction {iteration.correction * 1e3:.4f} mm; measured "
+            f"{iteration.position_error * 1e3:.4f} mm, {np.degrees(iteration.orientation_error):.5f} deg from the "
+            f"target (sigma {estimate.position_sigma * 1e6:.1f} um, {len(estimate.targets)} targets"
+            + (f", rejected {list(estimate.rejected)}" if estimate.rejected else "")
+            + ")"
+        )
+    print(executed.error_string)
+    position_error, angle_error = client.part_pose.distance_to(target)
+    within = tolerance.holds(position_error, angle_error)
+    print(
+        f"ground truth: {position_error * 1e3:.4f} mm, {np.degrees(angle_error):.6f} deg from the target "
+        f"({'within' if within else 'OUTSIDE'} {tolerance.label()})"
+    )
+    return 0 if within and executed.error_code == ExecuteMerge.Result.SUCCESSFUL else 1
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -171,9 +211,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"merging-demo: {error}", file=sys.stderr)
         return 2
     log_dir.mkdir(parents=True)
+    seed = args.seed if args.seed is not None else int.from_bytes(os.urandom(4), "little")
     system = System(
         model, args.config, initial, args.bags.resolve(), run, log_dir, drive_faults(injections), args.backend,
         panel_port=args.panel_port if args.panel else None,
+        measured=args.measured, calibration_error=args.calibration_error * 1e-3 if args.measured else 0.0,
+        seed=seed, blocked_targets=tuple(args.block_target),
     )  # fmt: skip
     print(
         f"merging demo: part at {MISALIGNMENT_MM} mm, XYZ {MISALIGNMENT_DEG} deg from the nominal pose; "
@@ -192,7 +235,16 @@ def main(argv: list[str] | None = None) -> int:
         print("system ready; executing the merge from the measured part pose")
         goal = ExecuteMerge.Goal(request=merge_request(args.profile, 0.005, 0.002).request)
         goal.request.target_pose = pose_to_msg(nominal)
-        outcome = execute_and_watch(client, system, goal, injections, killed, nominal)
+        if args.measured:
+            metrology = model.metrology
+            print(
+                f"measured: calibration errors up to {args.calibration_error:g} mm (seed {seed}); tolerance "
+                f"{metrology.goal_position_tolerance * 1e3:g} mm / {np.degrees(metrology.goal_orientation_tolerance):g} deg"
+            )
+            tolerance = GoalTolerance(metrology.goal_position_tolerance, metrology.goal_orientation_tolerance)
+            outcome = execute_measured(client, goal, nominal, tolerance)
+        else:
+            outcome = execute_and_watch(client, system, goal, injections, killed, nominal)
     finally:
         if client is not None:
             client.close()

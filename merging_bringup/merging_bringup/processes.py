@@ -117,6 +117,12 @@ class System:
     # the operator panel (merging-panel) on 127.0.0.1:panel_port when set, its token file (Execute/Stop) if any
     panel_port: int | None = None
     panel_token_file: Path | None = None
+    # measurement-assisted alignment: a simulated laser tracker and the pose estimator; the simulated cell's
+    # calibration errors (m, per coordinate of each ball joint and axis base) from seed (also the tracker's noise)
+    measured: bool = False
+    calibration_error: float = 0.0
+    seed: int = 0
+    blocked_targets: tuple[str, ...] = ()
     nodes: list[NodeProcess] = field(default_factory=list)
     caller_cpus: set[int] = field(default_factory=set)  # the calling process's CPUs before start()
 
@@ -179,6 +185,18 @@ class System:
             bus_host = ["merging-can-bus", "--names", *names, "--ports", *(str(p) for p in ports)]
             bus_host += ["--log-dir", str(self.bag_directory / "can"), "--realtime-priority", "20"]
             self.nodes.append(NodeProcess("can_bus", bus_host, self.log_dir, other_cpus, "merging_sim"))
+        if self.calibration_error > 0.0:
+            sim += ["-p", f"calibration_error:={self.calibration_error!r}", "-p", f"calibration_seed:={self.seed}"]
+        if self.measured:
+            tracker = ["-p", f"seed:={self.seed}"]
+            if self.blocked_targets:
+                tracker += ["-p", "blocked_targets:=[" + ", ".join(repr(t) for t in self.blocked_targets) + "]"]
+            for name, command in (
+                ("laser_tracker", ["laser_tracker_node", "--ros-args", *in_cell, *system_file, *tracker]),
+                ("pose_estimator", ["pose_estimator_node", "--ros-args", *in_cell, *system_file]),
+            ):
+                package = "merging_sim" if name == "laser_tracker" else "merging_metrology"
+                self.nodes.append(NodeProcess(name, command, self.log_dir, other_cpus, package))
         self.nodes.append(
             NodeProcess(
                 "part_sim",

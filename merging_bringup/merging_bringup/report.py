@@ -20,8 +20,9 @@ from scipy.spatial.transform import Rotation
 
 from merging_core.goal_tolerance import GoalTolerance
 from merging_core.path_stop import minimum_stop_time
+from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
-from merging_ros.conversions import seconds
+from merging_ros.conversions import pose_from_msg, seconds
 from merging_ros.diagnostics import LEVEL_NAMES
 
 from .bag_reader import MergeRecording, read_recording
@@ -226,6 +227,7 @@ def write_report(bag: Path, config: str | None = None, namespace: str = "/") -> 
         lines += section_lines
         figures += section_figures
     lines += [*_reference_section(context), *_supervision_section(context), *_diagnostics_section(context)]
+    lines += _alignment_section(context)
     lines += _topics_section(context)
     lines += _can_section(read_can_logs(bag))
     for file_name, figure, caption in figures:
@@ -439,6 +441,41 @@ def _supervision_section(c: ReportContext) -> list[str]:
             lead = f"{min(leads) * 1e3:.0f}, {max(leads) * 1e3:.0f}" if leads else "none"
             lines.append(f"| {name} | {max(values) * 1e3:.1f} | {len(values)} | {lead} |")
     return lines
+
+
+def _alignment_section(c: ReportContext) -> list[str]:
+    """Each move of a measured merge: what the estimator measured after it against the ground truth (the
+    simulation's part pose at the measurement's stamp), and the error's size in the estimate's own sigma."""
+    iterations = c.recording.alignment_iterations
+    if not iterations or not c.recording.part_time:
+        return []
+    times = np.array(c.recording.part_time)
+    lines = [
+        "## Measured alignment",
+        "",
+        "Each move, then the part measured by the laser tracker (pose estimator) against the ground truth of the "
+        "simulation (/part/pose at the measurement's time), which the measured mode never reads.",
+        "",
+        "| move | correction mm | measured error mm / deg | ground truth error mm / deg | estimate - truth um "
+        "| in sigma | sigma um | targets (rejected) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for record in iterations:
+        estimate = record.measured
+        k = int(np.argmin(np.abs(times - seconds(record.header.stamp))))
+        truth = Pose(np.array(c.recording.part_position[k]), Rotation.from_quat(c.recording.part_quaternion[k]))
+        target = pose_from_msg(record.target, "target")
+        measured = pose_from_msg(estimate.pose.pose, "measured pose")
+        truth_error, truth_angle = truth.distance_to(target)
+        difference = measured.distance_to(truth)[0]
+        rejected = f" ({', '.join(estimate.rejected)})" if estimate.rejected else ""
+        lines.append(
+            f"| {record.iteration} | {record.correction * 1e3:.4f} | {record.position_error * 1e3:.4f} / "
+            f"{np.degrees(record.orientation_error):.5f} | {truth_error * 1e3:.4f} / {np.degrees(truth_angle):.5f} | "
+            f"{difference * 1e6:.1f} | {difference / max(estimate.position_sigma, 1e-12):.2f} | "
+            f"{estimate.position_sigma * 1e6:.1f} | {len(estimate.targets)}{rejected} |"
+        )
+    return [*lines, ""]
 
 
 def _diagnostics_section(c: ReportContext) -> list[str]:

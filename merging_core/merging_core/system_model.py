@@ -56,6 +56,44 @@ SUPERVISION_FIELDS = tuple(f.name for f in dataclasses.fields(Supervision))
 
 
 @dataclass(frozen=True)
+class Metrology:
+    """The cell's laser tracker and the reflector targets on the part (measurement-assisted alignment).
+
+    targets: name -> position in the part frame (m). tracker_position: the tracker's station in the world frame (m).
+    Noise: the tracker's maximum permissible error of a 3D point, mpe_constant + mpe_per_metre x distance (Leica
+    AT960 datasheet: +/-(15 um + 6 um/m)), taken as 2 sigma of each coordinate. Targets are measured one after the
+    other at measurement_rate (Hz); a target's measurements of the last averaging_window (s) are averaged (the part
+    stands still when it is measured), older than that they are not used. min_targets: fewer fresh targets give no
+    pose; a pose is within a tolerance when its error plus guard_band_sigmas of its uncertainty is (the guard band
+    of ISO 14253-1). A correction move larger than correction_limit (m) or correction_angle_limit (rad) is
+    refused as a sign of a wrong measurement. goal_position_tolerance (m) and goal_orientation_tolerance (rad):
+    the measured loop's defaults; max_corrections: its default number of correction moves."""
+
+    targets: dict[str, np.ndarray]
+    tracker_position: np.ndarray
+    mpe_constant: float = 15e-6
+    mpe_per_metre: float = 6e-6
+    measurement_rate: float = 40.0
+    averaging_window: float = 1.0
+    min_targets: int = 4
+    guard_band_sigmas: float = 2.0
+    correction_limit: float = 2e-3
+    correction_angle_limit: float = 1e-3
+    goal_position_tolerance: float = 5e-5
+    goal_orientation_tolerance: float = 5.2359877559829886e-05  # 0.003 deg
+    max_corrections: int = 3
+
+    def point_sigma(self, distance: np.ndarray | float) -> np.ndarray | float:
+        """m: the standard deviation of each coordinate of a point measured at distance (m) from the tracker."""
+        return 0.5 * (self.mpe_constant + self.mpe_per_metre * np.asarray(distance))
+
+
+METROLOGY_NUMBERS = tuple(
+    f.name for f in dataclasses.fields(Metrology) if f.name not in ("targets", "tracker_position")
+)
+
+
+@dataclass(frozen=True)
 class Canopen:
     """The CiA 402 backend's buses (merging_core.cia402_profile): one CAN channel per positioner on a python-can
     interface, the node ids of its x, y, z drives, the master's node id, the SYNC and heartbeat periods (s) and the
@@ -111,6 +149,9 @@ class SystemModel:
     nominal_rotation: Rotation
     supervision: Supervision = Supervision()
     canopen: Canopen = Canopen()
+    metrology: Metrology | None = None
+    # (4, 3) m added to each axis base: zero in a planning model; a simulated cell's calibration error
+    base_offsets: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((4, 3)))
 
     @property
     def joint_names(self) -> list[str]:
@@ -125,7 +166,7 @@ class SystemModel:
     @property
     def axis_bases(self) -> np.ndarray:
         """(4, 3) world position of each ball joint at the nominal pose: axis coordinate zero, m."""
-        return self.nominal_rotation.apply(self.ball_joints) + self.nominal_position
+        return self.nominal_rotation.apply(self.ball_joints) + self.nominal_position + self.base_offsets
 
     def axis_limit(self, field: str) -> np.ndarray:
         """A field of AxisLimits for all 12 axes, in joint_names order."""
@@ -207,7 +248,9 @@ def model_from_dict(data: dict) -> SystemModel:
     """Validate a parsed system file and build the model; raises ConfigError naming the key."""
     data = _mapping(data, "<root>")
     _reject_unknown(
-        data, ("part", "gravity", "nominal_pose", "axis_defaults", "positioners", "supervision", "canopen"), "<root>"
+        data,
+        ("part", "gravity", "nominal_pose", "axis_defaults", "positioners", "supervision", "canopen", "metrology"),
+        "<root>",
     )
     part = _mapping(_require(data, "part", "<root>"), "part")
     _reject_unknown(part, ("mass", "inertia"), "part")
@@ -288,9 +331,11 @@ def model_from_dict(data: dict) -> SystemModel:
             f"shortest authority lead {shortest_lead(supervision.authority_lead):.3f} s (authority_lead "
             f"{supervision.authority_lead} s): the peers of a lost driver could not stop with its drives"
         )
+    metrology = _metrology(_mapping(data["metrology"], "metrology")) if "metrology" in data else None
     return SystemModel(
         supervision=supervision,
         canopen=_canopen(_mapping(data.get("canopen", {}), "canopen")),
+        metrology=metrology,
         part_mass=mass,
         part_inertia=inertia,
         gravity=gravity,
@@ -298,6 +343,26 @@ def model_from_dict(data: dict) -> SystemModel:
         nominal_position=nominal_position,
         nominal_rotation=nominal_rotation,
     )
+
+
+def _metrology(fields: dict) -> Metrology:
+    _reject_unknown(fields, ("targets", "tracker_position", *METROLOGY_NUMBERS), "metrology")
+    targets_field = _mapping(_require(fields, "targets", "metrology"), "metrology.targets")
+    targets = {str(name): _vector(value, f"metrology.targets.{name}", 3) for name, value in targets_field.items()}
+    if len(targets) < 3:
+        raise ConfigError(f"metrology.targets: at least 3 targets are needed for a pose, got {len(targets)}")
+    tracker = _vector(_require(fields, "tracker_position", "metrology"), "metrology.tracker_position", 3)
+    numbers = {}
+    for name in METROLOGY_NUMBERS:
+        if name in fields:
+            value = _number(fields[name], f"metrology.{name}", positive=True)
+            numbers[name] = int(value) if name in ("min_targets", "max_corrections") else value
+    metrology = Metrology(targets=targets, tracker_position=tracker, **numbers)
+    if not 3 <= metrology.min_targets <= len(targets):
+        raise ConfigError(
+            f"metrology.min_targets: {metrology.min_targets} must be between 3 and the {len(targets)} targets"
+        )
+    return metrology
 
 
 def _node_id(value, key: str) -> int:

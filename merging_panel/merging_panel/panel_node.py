@@ -21,6 +21,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionClient
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.serialization import deserialize_message
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
@@ -70,10 +71,7 @@ class PanelNode(Node):
         self.access = Access.from_file(options.token_file)
         self.bag_root = Path(options.bags).resolve()
         self.lock = threading.Lock()
-        self.drivers: dict[str, DriverStatus] = {}
-        self.axis_positions: dict[str, np.ndarray] = {}
         self.backends: dict[str, str] = {}
-        self.part_pose: Pose | None = None
         self.forces: BallJointForces | None = None
         self.peak_internal_force = 0.0  # N, since the panel's newest Execute
         self.stop: PathStop | None = None  # the newest coordinated stop, until the next Execute
@@ -82,14 +80,14 @@ class PanelNode(Node):
         self.merge: dict = {"active": False}
         self.goal_handle = None
         names = [p.name for p in self.model.positioners]
+        # The fast streams are taken as raw bytes and only the newest is decoded, when the page asks (a decoded
+        # subscription to each of the 500 messages/s cost the live view ~5 % of a core)
+        self.raw: dict[str, bytes] = {}
+        self.raw_types: dict[str, type] = {}
         for name in names:
-            self.create_subscription(
-                DriverStatus, positioner_topic(name, DRIVER_STATUS_TOPIC), self._on_driver, qos_profile_sensor_data
-            )
-            self.create_subscription(
-                JointState, positioner_topic(name, JOINT_STATES_TOPIC), self._on_joints(name), qos_profile_sensor_data
-            )
-        self.create_subscription(PoseStamped, PART_POSE_TOPIC, self._on_pose, qos_profile_sensor_data)
+            for kind, topic in ((DriverStatus, DRIVER_STATUS_TOPIC), (JointState, JOINT_STATES_TOPIC)):
+                self._subscribe_raw(kind, positioner_topic(name, topic))
+        self._subscribe_raw(PoseStamped, PART_POSE_TOPIC)
         self.create_subscription(BallJointForces, BALL_JOINT_FORCES_TOPIC, self._on_forces, qos_profile_sensor_data)
         self.create_subscription(PathStop, PATH_STOP_TOPIC, self._on_path_stop, 10)
         self.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics, 10)
@@ -105,17 +103,17 @@ class PanelNode(Node):
 
     # -- what the cell reports (executor thread)
 
-    def _on_driver(self, msg: DriverStatus) -> None:
-        self.drivers[msg.positioner] = msg
+    def _subscribe_raw(self, kind, topic: str) -> None:
+        def store(data: bytes) -> None:
+            self.raw[topic] = data
 
-    def _on_joints(self, positioner: str):
-        def on_joints(msg: JointState) -> None:
-            self.axis_positions[positioner] = np.asarray(msg.position, dtype=float)
+        self.create_subscription(kind, topic, store, qos_profile_sensor_data, raw=True)
+        self.raw_types[topic] = kind
 
-        return on_joints
-
-    def _on_pose(self, msg: PoseStamped) -> None:
-        self.part_pose = pose_from_msg(msg.pose, PART_POSE_TOPIC)
+    def _newest(self, topic: str):
+        """The newest message on topic, decoded, or None."""
+        data = self.raw.get(topic)
+        return None if data is None else deserialize_message(data, self.raw_types[topic])
 
     def _on_forces(self, msg: BallJointForces) -> None:
         self.forces = msg
@@ -141,9 +139,11 @@ class PanelNode(Node):
         f_max = self.model.axis_limit("f_max")
         axis_force = None if self.forces is None else np.asarray(self.forces.axis_force, dtype=float)
         positioners = []
+        drivers = {}
         for index, positioner in enumerate(self.model.positioners):
-            status = self.drivers.get(positioner.name)
-            positions = self.axis_positions.get(positioner.name)
+            status = drivers[positioner.name] = self._newest(positioner_topic(positioner.name, DRIVER_STATUS_TOPIC))
+            joints = self._newest(positioner_topic(positioner.name, JOINT_STATES_TOPIC))
+            positions = None if joints is None else np.asarray(joints.position, dtype=float)
             low, high = positioner.stroke
             axes = []
             for k, joint in enumerate(positioner.joint_names):
@@ -166,9 +166,10 @@ class PanelNode(Node):
                     age_ms=(now - (status.header.stamp.sec * 1_000_000_000 + status.header.stamp.nanosec)) * 1e-6,
                 )
             positioners.append(entry)
-        pose = self.part_pose
+        pose_msg = self._newest(PART_POSE_TOPIC)
         part = None
-        if pose is not None:
+        if pose_msg is not None:
+            pose = pose_from_msg(pose_msg.pose, PART_POSE_TOPIC)
             error, angle = pose.distance_to(self.target)
             part = {"pose": pose_text(pose), "error_mm": error * 1e3, "error_deg": math.degrees(angle)}
         with self.lock:
@@ -182,9 +183,7 @@ class PanelNode(Node):
             "peak_internal_force_n": self.peak_internal_force,
             "internal_force_alarm_n": self.model.supervision.internal_force_alarm,
             "stop": None if stop is None else {"origin": stop.origin, "reason": stop.reason},
-            "moving": any(
-                self.drivers.get(p.name, DriverStatus()).state in MOVING_STATES for p in self.model.positioners
-            )
+            "moving": any(status is not None and status.state in MOVING_STATES for status in drivers.values())
             or merge["active"],
             "merge": merge,
             "backend": ", ".join(sorted(set(self.backends.values()))) or "unknown",

@@ -27,12 +27,17 @@ def spec_from_request(request: MergeRequest, initial: Pose) -> MergeSpec:
     )
 
 
-def trajectories(verified: VerifiedPlan, start_time: Time) -> list[JointTrajectory]:
+def trajectories(
+    verified: VerifiedPlan, start_time: Time, axis_offset: np.ndarray | None = None
+) -> list[JointTrajectory]:
     """One JointTrajectory per positioner with the verified points (positions, velocities, accelerations, planned
-    efforts): a quintic-interpolating driver executes exactly the reference the verification checked."""
+    efforts): a quintic-interpolating driver executes exactly the reference the verification checked, its
+    positions shifted by axis_offset (12,) m if given (the axes' own departure from the planning model's rigid
+    pose, merging_core.measured_correction: constant, so velocity, acceleration, jerk and forces are unchanged)."""
     plan = verified.plan
     samples = verified.report.points
     times = samples.time
+    positions = samples.axis_position + (0.0 if axis_offset is None else axis_offset)
     messages = []
     for index, positioner in enumerate(plan.model.positioners):
         columns = slice(3 * index, 3 * index + 3)
@@ -42,7 +47,7 @@ def trajectories(verified: VerifiedPlan, start_time: Time) -> list[JointTrajecto
         msg.joint_names = positioner.joint_names
         for k, t in enumerate(times):
             point = JointTrajectoryPoint()
-            point.positions = samples.axis_position[k, columns].tolist()
+            point.positions = positions[k, columns].tolist()
             point.velocities = samples.axis_velocity[k, columns].tolist()
             point.accelerations = samples.axis_acceleration[k, columns].tolist()
             point.effort = samples.axis_force[k, columns].tolist()
@@ -52,24 +57,25 @@ def trajectories(verified: VerifiedPlan, start_time: Time) -> list[JointTrajecto
     return messages
 
 
-def plan_to_msg(verified: VerifiedPlan, start_time: Time) -> MergePlan:
+def plan_to_msg(verified: VerifiedPlan, start_time: Time, axis_offset: np.ndarray | None = None) -> MergePlan:
     plan, report, model = verified.plan, verified.report, verified.plan.model
     msg = MergePlan(success=True, error_code=MergePlan.SUCCESS)
     msg.message = f"{plan.profile} plan of {plan.duration:.3f} s verified on {report.reference}"
-    msg.trajectories = trajectories(verified, start_time)
+    msg.trajectories = trajectories(verified, start_time, axis_offset)
     msg.start_time = start_time
     msg.duration = duration_msg(plan.duration)
     msg.alignment_duration = plan.phase_duration("align")
     msg.docking_duration = plan.phase_duration("dock")
     msg.standoff_pose = pose_to_msg(verified.standoff_pose)
     peaks = report.peaks
+    offset = np.zeros(12) if axis_offset is None else axis_offset
     limits = {name: model.axis_limit(name) for name in ("stroke_min", "stroke_max", "v_max", "a_max", "j_max", "f_max")}
     for k, joint in enumerate(model.joint_names):
         msg.axis_peaks.append(
             AxisPeak(
                 joint_name=joint,
-                min_position=float(peaks.min_position[k]),
-                max_position=float(peaks.max_position[k]),
+                min_position=float(peaks.min_position[k] + offset[k]),
+                max_position=float(peaks.max_position[k] + offset[k]),
                 stroke_min=float(limits["stroke_min"][k]),
                 stroke_max=float(limits["stroke_max"][k]),
                 peak_velocity=float(peaks.velocity[k]),

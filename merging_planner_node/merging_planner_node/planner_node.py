@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import math
 import threading
 import time
 
+import numpy as np
 from geometry_msgs.msg import Pose as PoseMsg
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionServer, CancelResponse
@@ -17,18 +19,28 @@ from trajectory_msgs.msg import JointTrajectory
 
 from merging_core.errors import ErrorCode, PlanningError
 from merging_core.goal_tolerance import GoalTolerance
+from merging_core.measured_correction import axes_pose, commanded_target, correction_size
 from merging_core.planner import plan_merge
 from merging_core.pose import Pose
 from merging_core.system_model import ConfigError, default_model_path, load_model
 from merging_core.verification import POINT_PERIOD
 from merging_interfaces.action import ExecuteMerge
-from merging_interfaces.msg import BallJointForces, MergePlan, PathStop, PlanMergeEvent
+from merging_interfaces.msg import (
+    AlignmentIteration,
+    BallJointForces,
+    DockingApproach,
+    MergePlan,
+    PathStop,
+    PlanMergeEvent,
+    PoseEstimate,
+)
 from merging_interfaces.srv import PlanMerge
-from merging_ros.conversions import pose_from_msg, seconds, time_msg
+from merging_ros.conversions import pose_from_msg, pose_to_msg, seconds, time_msg
 from merging_ros.diagnostics import OK, WARN, DiagnosticsReporter
 from merging_ros.node_runner import DrainingMultiThreadedExecutor, GracefulNode, poll_until, run_node
 from merging_ros.parameters import NodeParameter, declare_parameters
 from merging_ros.topics import (
+    ALIGNMENT_ITERATIONS_TOPIC,
     BALL_JOINT_FORCES_TOPIC,
     EXECUTE_MERGE_ACTION,
     JOINT_STATES_TOPIC,
@@ -37,7 +49,9 @@ from merging_ros.topics import (
     PATH_STOP_TOPIC,
     PLAN_EVENTS_TOPIC,
     PLAN_MERGE_SERVICE,
+    POSE_ESTIMATE_TOPIC,
     SERVICE_QOS,
+    STATE_QOS,
     TRAJECTORY_QOS,
     positioner_topic,
 )
@@ -51,6 +65,8 @@ CONNECT_WAIT = 5.0  # s a request waits for the part pose and the drivers (disco
 POLL_INTERVAL = 0.01  # s; the subscriptions' callbacks run on the executor's other threads
 RESULT_KEPT = 60.0  # s a finished goal's result stays fetchable (rclpy keeps each plan 900 s by default)
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+ESTIMATE_WAIT = 15.0  # s a measured merge waits at its start for a valid pose (the estimator starting up)
+MEASUREMENT_WAIT = 5.0  # s beyond the averaging window a measured merge waits for a pose measured after a move
 
 
 PARAMETERS = (
@@ -106,6 +122,11 @@ class PlannerNode(GracefulNode):
                 10,
                 callback_group=monitors,
             )
+        self._estimate: PoseEstimate | None = None  # the pose estimator's newest (measured mode)
+        self.create_subscription(
+            PoseEstimate, POSE_ESTIMATE_TOPIC, self._on_estimate, STATE_QOS, callback_group=monitors
+        )
+        self.iteration_publisher = self.create_publisher(AlignmentIteration, ALIGNMENT_ITERATIONS_TOPIC, EVENT_QOS)
         self.stop_publisher = self.create_publisher(PathStop, PATH_STOP_TOPIC, 10)
         self.create_subscription(PathStop, PATH_STOP_TOPIC, self._on_path_stop, 10, callback_group=monitors)
         self.create_subscription(BallJointForces, BALL_JOINT_FORCES_TOPIC, self._on_forces, 10, callback_group=monitors)
@@ -179,9 +200,10 @@ class PlannerNode(GracefulNode):
             if execution is not None:
                 self._execution = execution
 
-    def _plan(self, merge, tolerance: GoalTolerance) -> tuple[MergePlan, MergeExecution | None]:
+    def _plan(self, merge, tolerance: GoalTolerance, start=None) -> tuple[MergePlan, MergeExecution | None]:
         """Plan one request, and with merge.execute start executing it (the one execution path of /plan_merge and
-        /execute_merge); every call is also published as a PlanMergeEvent."""
+        /execute_merge); every call is also published as a PlanMergeEvent. start: (pose, axis offset) to plan from
+        instead of the request's (a measured merge plans from where the axes are, merging_core.measured_correction)."""
         started = time.perf_counter()
         execution = None
         reserved = False
@@ -189,7 +211,10 @@ class PlannerNode(GracefulNode):
             if merge.execute:
                 self._reserve_execution()
                 reserved = True
-            if merge.use_measured_pose:
+            offset = None
+            if start is not None:
+                initial, offset = start
+            elif merge.use_measured_pose:
                 self._wait(lambda: self._measured_pose is not None, CONNECT_WAIT)
                 if self._measured_pose is None:
                     raise PlanningError(
@@ -208,8 +233,10 @@ class PlannerNode(GracefulNode):
                         f"no axis driver connected to the trajectory of {missing} within {CONNECT_WAIT:.0f} s",
                     )
             verified = plan_merge(self.model, spec_from_request(merge, initial), point_period=self.point_period)
+            if offset is not None:
+                check_stroke_with_offset(self.model, verified, offset)
             start_ns = self.get_clock().now().nanoseconds + round(self.start_delay * 1e9) if merge.execute else 0
-            plan = plan_to_msg(verified, time_msg(start_ns))
+            plan = plan_to_msg(verified, time_msg(start_ns), offset)
             if merge.execute:
                 execution = MergeExecution(verified, plan, tolerance)
                 for publisher, trajectory in zip(self.trajectory_publishers, plan.trajectories, strict=True):
@@ -278,6 +305,8 @@ class PlannerNode(GracefulNode):
             result.error_code, result.error_string = ExecuteMerge.Result.INVALID_GOAL, str(error)
             goal_handle.abort()
             return result
+        if goal.measured:
+            return self._execute_measured(goal_handle, goal, result)
         merge = copy.copy(goal.request)
         merge.execute = True
         result.plan, execution = self._plan(merge, tolerance)
@@ -287,16 +316,8 @@ class PlannerNode(GracefulNode):
             result.error_string = result.plan.message
             goal_handle.abort()
             return result
-        while self._now() < execution.end:
-            if goal_handle.is_cancel_requested and not execution.cancel_requested:
-                self._request_stop("cancelled by the operator")
-                execution.cancel_requested = True
-            goal_handle.publish_feedback(self._feedback(execution))
-            if self._closing.wait(FEEDBACK_PERIOD):
-                result.error_code = ExecuteMerge.Result.INVALID_GOAL
-                result.error_string = "the planner is shutting down; the drivers finish the verified trajectories"
-                goal_handle.abort()
-                return result
+        if not self._follow(goal_handle, execution):
+            return self._shutting_down(goal_handle, result)
         measured = self._measured()
         result.final_pose = self._measured_pose or PoseMsg()
         result.error_code, result.error_string, result.position_error, result.orientation_error = execution.outcome(
@@ -310,6 +331,157 @@ class PlannerNode(GracefulNode):
         elif execution.cancel_requested and execution.path_stop is not None:
             goal_handle.canceled()
         else:
+            goal_handle.abort()
+        return result
+
+    def _follow(self, goal_handle, execution: MergeExecution, iterations=()) -> bool:
+        """Feedback at 10 Hz until the execution ends (a cancel becomes a coordinated stop); False on shutdown."""
+        while self._now() < execution.end:
+            if goal_handle.is_cancel_requested and not execution.cancel_requested:
+                self._request_stop("cancelled by the operator")
+                execution.cancel_requested = True
+            feedback = self._feedback(execution)
+            feedback.iterations = list(iterations)
+            goal_handle.publish_feedback(feedback)
+            if self._closing.wait(FEEDBACK_PERIOD):
+                return False
+        return True
+
+    def _shutting_down(self, goal_handle, result: ExecuteMerge.Result) -> ExecuteMerge.Result:
+        result.error_code = ExecuteMerge.Result.INVALID_GOAL
+        result.error_string = "the planner is shutting down; the drivers finish the verified trajectories"
+        goal_handle.abort()
+        return result
+
+    def _on_estimate(self, msg: PoseEstimate) -> None:
+        self._estimate = msg
+
+    def _fresh_estimate(self, since_ns: int, timeout: float) -> PoseEstimate | None:
+        """The newest valid estimate whose every measurement was taken at or after since_ns, within timeout s; else
+        the newest one heard (invalid, or older: its message says why), or None."""
+
+        def fresh() -> bool:
+            estimate = self._estimate
+            return (
+                estimate is not None
+                and estimate.valid
+                and estimate.oldest_measurement.sec * 1_000_000_000 + estimate.oldest_measurement.nanosec >= since_ns
+            )
+
+        self._wait(fresh, timeout)
+        return self._estimate
+
+    def _execute_measured(self, goal_handle, goal, result: ExecuteMerge.Result) -> ExecuteMerge.Result:
+        """Measure and correct: the nominal move from where the axes are, then, while the part measured after
+        settling is outside the tolerance, a correction move by what was measured (merging_core.measured_correction),
+        at most max_corrections of them. Refused before anything moves without metrology, without a valid
+        measured pose, or when a correction exceeds the cell's limit (a wrong measurement)."""
+        metrology = self.model.metrology
+
+        def refuse(code: int, message: str) -> ExecuteMerge.Result:
+            result.error_code, result.error_string = code, message
+            self.get_logger().warning(f"measured merge: {message}")
+            goal_handle.abort()
+            return result
+
+        if metrology is None:
+            return refuse(ExecuteMerge.Result.INVALID_GOAL, "the cell has no metrology section")
+        tolerance = GoalTolerance.requested(
+            goal.goal_position_tolerance or metrology.goal_position_tolerance,
+            goal.goal_orientation_tolerance or metrology.goal_orientation_tolerance,
+        )
+        corrections = goal.max_corrections if goal.max_corrections >= 0 else metrology.max_corrections
+        target = pose_from_msg(goal.request.target_pose, "target_pose")
+        estimate = self._fresh_estimate(
+            self.get_clock().now().nanoseconds - round(metrology.averaging_window * 1e9), ESTIMATE_WAIT
+        )
+        if estimate is None or not estimate.valid:
+            why = "no estimate from the pose estimator" if estimate is None else estimate.message
+            return refuse(ExecuteMerge.Result.INVALID_GOAL, f"measured merge refused, nothing moved: {why}")
+        iterations = []
+        # within the tolerance when the error plus the guard band is: sigma is per coordinate, the error a norm
+        guard = metrology.guard_band_sigmas * math.sqrt(3.0)
+        self._wait(lambda: all(state is not None for state in self._joint_states), CONNECT_WAIT)
+        for iteration in range(corrections + 1):
+            states = list(self._joint_states)
+            if any(state is None for state in states):
+                missing = [p.name for p, state in zip(self.model.positioners, states, strict=True) if state is None]
+                return refuse(ExecuteMerge.Result.INVALID_JOINTS, f"no joint_states from the drivers of {missing}")
+            kinematic, offset = axes_pose(self.model, [v for state in states for v in state.position[:3]])
+            merge = copy.copy(goal.request)
+            merge.execute, merge.use_measured_pose = True, False
+            command, correction = target, 0.0
+            if iteration > 0:
+                command = commanded_target(kinematic, pose_from_msg(estimate.pose.pose, "measured pose"), target)
+                correction, angle = correction_size(kinematic, command)
+                if correction > metrology.correction_limit or angle > metrology.correction_angle_limit:
+                    return refuse(
+                        ExecuteMerge.Result.GOAL_TOLERANCE_VIOLATED,
+                        f"correction {iteration} of {correction * 1e3:.4f} mm, {math.degrees(angle):.5f} deg exceeds "
+                        f"the limit {metrology.correction_limit * 1e3:g} mm, "
+                        f"{math.degrees(metrology.correction_angle_limit):g} deg: a wrong measurement? nothing moved",
+                    )
+                merge.docking, merge.duration = DockingApproach(), 0.0  # a straight, shortest correction move
+            merge.target_pose = pose_to_msg(command)
+            result.plan, execution = self._plan(merge, tolerance, start=(kinematic, offset))
+            if execution is None:
+                busy = result.plan.error_code == MergePlan.BUSY
+                code = ExecuteMerge.Result.BUSY if busy else ExecuteMerge.Result.INVALID_GOAL
+                return refuse(code, result.plan.message)
+            if not self._follow(goal_handle, execution, iterations):
+                return self._shutting_down(goal_handle, result)
+            result.peak_internal_force = max(result.peak_internal_force, execution.peak_internal_force)
+            if execution.path_stop is not None:
+                stop = execution.path_stop
+                result.error_code = ExecuteMerge.Result.STOPPED
+                result.error_string = f"coordinated stop by {stop.origin}: {stop.reason}"
+                goal_handle.canceled() if execution.cancel_requested else goal_handle.abort()
+                return result
+            settled_ns = self.get_clock().now().nanoseconds  # every averaged measurement taken since
+            estimate = self._fresh_estimate(settled_ns, metrology.averaging_window + MEASUREMENT_WAIT)
+            if estimate is None or not estimate.valid:
+                why = "no estimate" if estimate is None else estimate.message
+                return refuse(ExecuteMerge.Result.GOAL_TOLERANCE_VIOLATED, f"after move {iteration}: {why}")
+            measured = pose_from_msg(estimate.pose.pose, "measured pose")
+            position_error, orientation_error = measured.distance_to(target)
+            record = AlignmentIteration(
+                iteration=iteration,
+                target=goal.request.target_pose,
+                commanded_target=pose_to_msg(command),
+                correction=correction,
+                measured=estimate,
+                position_error=position_error,
+                orientation_error=orientation_error,
+                within_tolerance=tolerance.holds(
+                    position_error + guard * estimate.position_sigma, orientation_error + guard * estimate.angle_sigma
+                ),
+            )
+            record.header.stamp = estimate.header.stamp
+            self.iteration_publisher.publish(record)
+            iterations.append(record)
+            self.get_logger().info(
+                f"measured merge, move {iteration}: {position_error * 1e3:.4f} mm, "
+                f"{math.degrees(orientation_error):.5f} deg from the target (sigma {estimate.position_sigma * 1e6:.1f} um)"
+            )
+            if record.within_tolerance:
+                break
+        result.iterations = iterations
+        result.final_pose = iterations[-1].measured.pose.pose
+        result.position_error, result.orientation_error = (
+            iterations[-1].position_error,
+            iterations[-1].orientation_error,
+        )
+        moves = f"{len(iterations)} move(s) ({len(iterations) - 1} correction(s))"
+        errors = f"{result.position_error * 1e3:.4f} mm, {math.degrees(result.orientation_error):.5f} deg measured"
+        if iterations[-1].within_tolerance:
+            result.error_code = ExecuteMerge.Result.SUCCESSFUL
+            result.error_string = f"at the target within {tolerance.label()} after {moves}: {errors}"
+            self._last_merge = (result.error_string, OK)
+            goal_handle.succeed()
+        else:
+            result.error_code = ExecuteMerge.Result.GOAL_TOLERANCE_VIOLATED
+            result.error_string = f"outside {tolerance.label()} after {moves}: {errors}"
+            self._last_merge = (result.error_string, WARN)
             goal_handle.abort()
         return result
 
@@ -339,6 +511,24 @@ class PlannerNode(GracefulNode):
     def finished(self) -> bool:
         with self._in_flight_lock:
             return self._in_flight == 0
+
+
+def check_stroke_with_offset(model, verified, offset) -> None:
+    """OUT_OF_STROKE when the plan's axis travel, shifted by the axes' offset (12,) m, leaves a stroke."""
+    low, high = model.axis_limit("stroke_min"), model.axis_limit("stroke_max")
+    peaks = verified.report.peaks
+    for values, bound, side, outside in (
+        (peaks.min_position + offset, low, "below", np.less),
+        (peaks.max_position + offset, high, "above", np.greater),
+    ):
+        beyond = outside(values, bound)
+        if beyond.any():
+            axis = int(np.argmax(beyond))
+            raise PlanningError(
+                ErrorCode.OUT_OF_STROKE,
+                f"{model.joint_names[axis]} would reach {values[axis] * 1e3:.3f} mm (with its offset "
+                f"{offset[axis] * 1e3:.3f} mm from the planning model), {side} its stroke limit {bound[axis] * 1e3:.3f} mm",
+            )
 
 
 def main(args=None):

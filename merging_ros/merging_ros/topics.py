@@ -28,7 +28,15 @@ SERVICE_QOS = QoSProfile(
 )
 PLAN_EVENTS_TOPIC = "plan_merge/events"  # every request and answer, for recording
 EXECUTE_MERGE_ACTION = "execute_merge"  # merging_interfaces/ExecuteMerge
-PART_POSE_TOPIC = "part/pose"  # geometry_msgs/PoseStamped, measured (simulated) part pose in world
+# geometry_msgs/PoseStamped: the part pose in world; in simulation the ground truth, which the measured mode never
+# reads for planning (a laser tracker sees it: merging_sim.laser_tracker_node)
+PART_POSE_TOPIC = "part/pose"
+# The part pose from the laser tracker's targets (merging_metrology.pose_estimator_node): the standard
+# geometry_msgs/PoseWithCovarianceStamped while the fit is valid, and merging_interfaces/PoseEstimate always
+MEASURED_POSE_TOPIC = "part/measured_pose"
+POSE_ESTIMATE_TOPIC = "part/pose_estimate"
+# One record per move of a measured merge (merging_interfaces/AlignmentIteration), for recording and the report
+ALIGNMENT_ITERATIONS_TOPIC = "merging/alignment_iterations"
 BALL_JOINT_FORCES_TOPIC = "part/ball_joint_forces"  # merging_interfaces/BallJointForces
 # Coordinated path-consistent stops (merging_interfaces/PathStop): any driver or the planner publishes, all obey.
 PATH_STOP_TOPIC = "merging/path_stop"
@@ -57,6 +65,11 @@ DRIVER_STATUS_TOPIC = "driver_status"
 DRIVE_TRAJECTORY_TOPIC = "drive/trajectory"
 DRIVE_COMMAND_TOPIC = "drive/command"
 DRIVE_STATE_TOPIC = "drive/state"
+
+
+def tracker_topic(target: str) -> str:
+    """A reflector target's measurements (geometry_msgs/PointStamped, world), e.g. 'laser_tracker/t1'."""
+    return f"laser_tracker/{target}"
 
 
 def positioner_topic(positioner: str, topic: str) -> str:

@@ -35,6 +35,7 @@ from merging_ros.topics import (
 )
 from merging_ros.trajectory_messages import accept_message, authority_grant
 
+from .calibration import calibrated_cell
 from .emulated_drives import EmulatedPositionerDrives
 from .sim_faults import CANOPEN_FAULTS, parse_sim_fault
 from .simulated_cell import CellSample, SimulatedCell
@@ -53,6 +54,10 @@ PARAMETERS = (
     NodeParameter("initial_pose", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], "x y z m, qx qy qz qw of the part at start"),
     NodeParameter("faults", [""], "simulated drive faults, each stall|lag:<joint>@<s after the trajectory start>"),
     NodeParameter("realtime_priority", 0, "SCHED_FIFO priority of the loop, 0 = normal scheduling"),
+    NodeParameter(
+        "calibration_error", 0.0, "m: the simulated cell's ball joints and axis bases off the YAML's by up to this"
+    ),
+    NodeParameter("calibration_seed", 0, "of the calibration errors"),
     NodeParameter("backend", "sim", "how the drivers reach the drives: sim (ROS topics) or cia402 (CANopen)"),
     NodeParameter("can_interface", "", "cia402: the python-can interface of the buses ('' = the system file's)"),
     NodeParameter("can_channels", [""], "cia402: one channel per positioner ('' = the system file's)"),
@@ -72,7 +77,10 @@ class PartSimNode(Node):
     def __init__(self):
         super().__init__("part_sim")
         parameters = declare_parameters(self, PARAMETERS)
-        self.model = load_model(parameters.system_file)
+        # the cell as it really is: the planner's cell with calibration errors (none by default)
+        self.model = calibrated_cell(
+            load_model(parameters.system_file), float(parameters.calibration_error), int(parameters.calibration_seed)
+        )
         values = list(parameters.initial_pose)
         initial = Pose.from_position_quaternion(values[:3], values[3:], "initial_pose")
         if parameters.backend not in BACKENDS:

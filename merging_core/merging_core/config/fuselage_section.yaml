@@ -24,3 +24,16 @@ positioners:                         # ball-joint centres in the part frame, m (
 # configures the cia402 backend's buses (one per positioner); omitted here, so the defaults of
 # merging_core.system_model.Canopen hold: socketcan on can0..can3, drives 11-13, 21-23, 31-33, 41-43 (x, y, z),
 # master 127, SYNC every 40 ms, heartbeats every 100 ms, 1e8 increments per metre (10 nm).
+# Measurement-assisted alignment: a laser tracker on the floor and six reflector targets on the part (part frame,
+# m; estimates), measured one after another; noise from the tracker's MPE (merging_core.system_model.Metrology).
+metrology:
+  tracker_position: [0.0, -6.0, -1.0]     # m, world: 6 m beside the part, 1 m below its CoM (estimate)
+  targets:
+    t1: [3.5, -2.0, 0.5]
+    t2: [3.5, -2.0, -1.2]
+    t3: [0.0, -2.0, 1.6]
+    t4: [-3.5, -2.0, 0.5]
+    t5: [-3.5, -2.0, -1.2]
+    t6: [0.2, -2.0, -1.8]
+  measurement_rate: 40.0                 # Hz, one target after another
+  correction_limit: 0.002                # m: a larger correction is refused (a wrong measurement)

@@ -2,7 +2,7 @@
 // plan to /api/execute (after a confirmation naming its duration and target) and Stop to /api/stop.
 "use strict";
 
-const POLL_MS = 150; // live view period (>= 5 Hz with the round trip)
+const POLL_MS = 100; // live view period, start to start (10 Hz while a round trip takes less)
 const FIELDS = ["start", "target", "profile", "duration", "standoff", "docking_axis", "creep_speed", "form"];
 let preview = null; // the newest successful preview's summary
 let updates = [];
@@ -79,6 +79,7 @@ function renderMerge(merge) {
 }
 
 async function poll() {
+  const started = performance.now();
   try {
     const response = await fetch("/api/state", { headers: headers() });
     const state = await response.json();
@@ -110,7 +111,7 @@ async function poll() {
   } catch (error) {
     $("live").textContent = `live: lost (${error})`;
   }
-  setTimeout(poll, POLL_MS);
+  setTimeout(poll, Math.max(0, POLL_MS - (performance.now() - started))); // every POLL_MS from start to start
 }
 
 function showErrors(field, text) {

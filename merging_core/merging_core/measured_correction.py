@@ -1,0 +1,35 @@
+"""Measure-and-correct alignment, ROS-free: what a cell whose geometry differs from its planning model commands to
+bring the measured part to its target, and from where it plans.
+
+A move is planned on the planning model from where the axes are (their least-squares pose K on the model) and its
+published axis positions keep the axes' own departure from that rigid pose (the offset), so nothing jumps at the
+start. After a move the part is measured at M while the axes say K: the cell's error is the world transform
+X = K M^-1, and commanding X T brings the part to T (exactly when the error is a rigid transform; the next
+measurement corrects the rest)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .kinematics import forward_kinematics, inverse_kinematics
+from .pose import Pose
+from .system_model import SystemModel
+
+
+def axes_pose(model: SystemModel, axis_positions: np.ndarray) -> tuple[Pose, np.ndarray]:
+    """The pose K of 12 axis coordinates (m) on model, and the (12,) offset axes - IK(K) (m) a move keeps."""
+    axes = np.asarray(axis_positions, dtype=float).reshape(12)
+    kinematic = forward_kinematics(model, axes).pose
+    return kinematic, axes - inverse_kinematics(model, kinematic)
+
+
+def commanded_target(kinematic: Pose, measured: Pose, target: Pose) -> Pose:
+    """X T with X = K M^-1: the pose to command on the planning model so that the part measured at M while the
+    axes said K ends at T."""
+    rotation = kinematic.rotation * measured.rotation.inv()
+    return Pose(rotation.apply(target.position - measured.position) + kinematic.position, rotation * target.rotation)
+
+
+def correction_size(start: Pose, end: Pose) -> tuple[float, float]:
+    """(m, rad) of a correction move from start to end."""
+    return start.distance_to(end)

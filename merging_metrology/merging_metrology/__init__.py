@@ -1,0 +1,1 @@
+"""Measurement-assisted alignment: the part pose from laser-tracker targets."""
