@@ -113,14 +113,17 @@ def test_the_bag_shows_the_cell_in_3d_and_every_node_reports_its_diagnostics(mer
                     diagnostics.setdefault(status.name, []).append((stamp, status.level))
     # every transform stamped after the recorder's first message of its source is that measurement, exactly
     first = {"part": min(poses)} | {name: min(stamp for joint, stamp in joints if joint == name) for name in names}
+    # and before its last: a source stopping at shutdown may deliver its last message to the viewer but not to the
+    # recorder (asynchronous publishing: its participant is gone between the two sends)
+    last = {"part": max(poses)} | {name: max(stamp for joint, stamp in joints if joint == name) for name in names}
     checked = {"part": 0, "tip": 0}
     for t in tf:
         stamp, moved = (t.header.stamp.sec, t.header.stamp.nanosec), t.transform.translation
         translation = np.array([moved.x, moved.y, moved.z])
         assert t.header.frame_id == "world"
         name = t.child_frame_id.removesuffix("_tip")
-        if stamp < first[name]:
-            continue  # measured before the recorder subscribed to it
+        if stamp < first[name] or stamp > last[name]:
+            continue  # measured before the recorder subscribed to it, or sent as its source stopped
         if name == "part":
             p = poses[stamp]
             np.testing.assert_allclose(translation, [p.x, p.y, p.z], rtol=0, atol=1e-12)
