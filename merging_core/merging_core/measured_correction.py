@@ -28,8 +28,3 @@ def commanded_target(kinematic: Pose, measured: Pose, target: Pose) -> Pose:
     axes said K ends at T."""
     rotation = kinematic.rotation * measured.rotation.inv()
     return Pose(rotation.apply(target.position - measured.position) + kinematic.position, rotation * target.rotation)
-
-
-def correction_size(start: Pose, end: Pose) -> tuple[float, float]:
-    """(m, rad) of a correction move from start to end."""
-    return start.distance_to(end)

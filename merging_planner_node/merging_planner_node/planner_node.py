@@ -19,7 +19,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from merging_core.errors import ErrorCode, PlanningError
 from merging_core.goal_tolerance import GoalTolerance
-from merging_core.measured_correction import axes_pose, commanded_target, correction_size
+from merging_core.measured_correction import axes_pose, commanded_target
 from merging_core.planner import plan_merge
 from merging_core.pose import Pose
 from merging_core.system_model import ConfigError, default_model_path, load_model
@@ -413,7 +413,7 @@ class PlannerNode(GracefulNode):
             command, correction = target, 0.0
             if iteration > 0:
                 command = commanded_target(kinematic, pose_from_msg(estimate.pose.pose, "measured pose"), target)
-                correction, angle = correction_size(kinematic, command)
+                correction, angle = kinematic.distance_to(command)
                 if correction > metrology.correction_limit or angle > metrology.correction_angle_limit:
                     return refuse(
                         ExecuteMerge.Result.GOAL_TOLERANCE_VIOLATED,
