@@ -575,11 +575,12 @@ class AxisDriverNode(Node):
             stop_duration=ramp.duration,
             path_deceleration=ramp.deceleration,
             path_jerk=ramp.jerk,
+            trajectory_acceleration=ramp.trajectory_acceleration,
         )
         msg.header.stamp = Time(nanoseconds=start_ns).to_msg()
         self.stop_publisher.publish(msg)
         start = seconds(msg.header.stamp, self.epoch_ns)
-        command = StopCommand(StopRamp(start, ramp.deceleration, ramp.jerk), msg.origin, reason)
+        command = StopCommand(StopRamp(start, *ramp.shape), msg.origin, reason)
         if self.clock.adopt(command, now):
             self._report_stop(command)
 

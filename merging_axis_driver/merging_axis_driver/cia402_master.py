@@ -250,19 +250,22 @@ class Cia402Master:
 
     def _send_grant(self, grant: AuthorityGrant) -> None:
         offset = grant.ramp.start - grant.trajectory_start
-        key = (offset, grant.ramp.deceleration, grant.ramp.jerk, grant.stopping)
+        key = (offset, grant.ramp.shape, grant.stopping)
         if key == self.sent:
             return
-        if self.sent is None or grant.stopping != self.sent[3]:
+        if self.sent is None or grant.stopping != self.sent[2]:
             self._control(profile.ENABLE_OPERATION | (profile.HALT if grant.stopping else 0))
-        shape, start = self.nodes[0].rpdo[2], self.nodes[0].rpdo[3]
+        rpdo = self.nodes[0].rpdo
+        shape, start, trajectory = rpdo[2], rpdo[3], rpdo[4]
         shape[profile.AUTHORITY_DECELERATION].raw = grant.ramp.deceleration
         shape[profile.AUTHORITY_JERK].raw = grant.ramp.jerk
         shape.transmit()
+        trajectory[profile.AUTHORITY_TRAJECTORY_ACCELERATION].raw = grant.ramp.trajectory_acceleration
+        trajectory.transmit()
         start[profile.AUTHORITY_RAMP_START].raw = offset
         start.transmit()  # last: the drives apply the grant on it
         with self.lock:
-            self.sent_ramps[offset] = StopRamp(grant.ramp.start, *shape_values(shape))
+            self.sent_ramps[offset] = StopRamp(grant.ramp.start, *profile.ramp_shape(rpdo))
             while len(self.sent_ramps) > SENT_RAMPS_KEPT:
                 self.sent_ramps.pop(next(iter(self.sent_ramps)))
         self.sent = key
@@ -355,8 +358,3 @@ class Cia402Master:
             ramps = [self.sent_ramps.get(offset) for offset in held if not math.isnan(offset)]
         ramps = [ramp for ramp in ramps if ramp is not None]
         return min(ramps, key=lambda ramp: ramp.standstill, default=None)
-
-
-def shape_values(shape) -> tuple[float, float]:
-    """(deceleration 1/s, jerk 1/s^2) as the drives receive them (REAL32)."""
-    return float(shape[profile.AUTHORITY_DECELERATION].raw), float(shape[profile.AUTHORITY_JERK].raw)

@@ -6,7 +6,7 @@ merging_axis_drive.eds next to this module.
 Position mode: interpolated position (0x6060 = 7) with the manufacturer sub-mode BUFFERED_TABLE (0x60C0 = -1): the
 drive buffers its axis's whole verified trajectory (the quintic points the planner verified, 0x2000, an SDO
 download before the motion) and executes it on its own clock under movement authority
-(merging_core.movement_authority): the ramp that ends it (0x2001-0x2003, a shared RPDO pair) and, with the halt bit
+(merging_core.movement_authority): the ramp that ends it (0x2001-0x2003 and 0x2007, three shared RPDOs) and, with the halt bit
 of the controlword, a coordinated stop. It acknowledges the authority it holds (0x2004, a TPDO on change). Not
 cyclic synchronous position: there the drive holds nothing ahead of the next SYNC, so a master held off for one
 cycle stops the reference, and a lost master leaves each drive to its own quick stop, off the path.
@@ -31,8 +31,9 @@ CONSUMER_HEARTBEAT = 0x1016  # sub 1: node id << 16 | ms
 RPDO_COMMUNICATION, RPDO_MAPPING, TPDO_COMMUNICATION, TPDO_MAPPING = 0x1400, 0x1600, 0x1800, 0x1A00
 TRAJECTORY_TABLE = 0x2000  # DOMAIN: TABLE_HEADER then TABLE_RECORD per point
 AUTHORITY_RAMP_START = 0x2001  # REAL64, s after the trajectory's start
-AUTHORITY_DECELERATION = 0x2002  # REAL32, 1/s: the ramp's peak |d kappa / dt|
-AUTHORITY_JERK = 0x2003  # REAL32, 1/s^2: the ramp's peak |d^2 kappa / dt^2|
+AUTHORITY_DECELERATION = 0x2002  # REAL32, 1/s: the ramp's deceleration limit (merging_core.path_stop.StopRamp)
+AUTHORITY_JERK = 0x2003  # REAL32, 1/s^2: the ramp's jerk limit
+AUTHORITY_TRAJECTORY_ACCELERATION = 0x2007  # REAL32, 1/s: the ramp's trajectory acceleration
 AUTHORITY_HELD = 0x2004  # REAL64, s after the trajectory's start: the ramp start the drive holds (NaN: none)
 ACCELERATION_DEMAND = 0x2005  # INTEGER32, increments/s^2
 SAMPLE_TIME = 0x2006  # UNSIGNED32, ns of the common clock modulo 2^32: when the drive sampled what it reports
@@ -57,7 +58,9 @@ SYNCHRONOUS, ON_CHANGE = 1, 255  # transmission types
 RPDO_CONTROL = ((CONTROLWORD, 16),)
 RPDO_RAMP_START = ((AUTHORITY_RAMP_START, 64),)  # received last: applies the grant
 RPDO_RAMP_SHAPE = ((AUTHORITY_DECELERATION, 32), (AUTHORITY_JERK, 32))
-RPDOS = (RPDO_CONTROL, RPDO_RAMP_SHAPE, RPDO_RAMP_START)  # RPDO 1..3, COB-ID 0x200/0x300/0x400 + first node id
+RPDO_RAMP_TRAJECTORY = ((AUTHORITY_TRAJECTORY_ACCELERATION, 32),)
+# RPDO 1..4, COB-ID 0x200/0x300/0x400/0x500 + first node id
+RPDOS = (RPDO_CONTROL, RPDO_RAMP_SHAPE, RPDO_RAMP_START, RPDO_RAMP_TRAJECTORY)
 TPDO_POSITIONS = ((POSITION_DEMAND, 32), (POSITION_ACTUAL, 32))  # on every SYNC
 TPDO_STATE = ((STATUSWORD, 16), (FORCE_ACTUAL, 16), (VELOCITY_ACTUAL, 32))  # on every SYNC
 TPDO_AUTHORITY = ((AUTHORITY_HELD, 64),)  # on change
@@ -105,6 +108,7 @@ OBJECT_FORMATS = {
     AUTHORITY_RAMP_START: "d",
     AUTHORITY_DECELERATION: "f",
     AUTHORITY_JERK: "f",
+    AUTHORITY_TRAJECTORY_ACCELERATION: "f",
     AUTHORITY_HELD: "d",
     ACCELERATION_DEMAND: "i",
     POSITION_DEMAND: "i",
@@ -120,6 +124,16 @@ OBJECT_FORMATS = {
 def pdo_struct(indices) -> struct.Struct:
     """The little-endian layout of a PDO mapping these objects in this order (KeyError for an unmappable one)."""
     return struct.Struct("<" + "".join(OBJECT_FORMATS[index] for index in indices))
+
+
+def ramp_shape(rpdo) -> tuple[float, float, float]:
+    """(deceleration 1/s, jerk 1/s^2, trajectory acceleration 1/s) of the authority ramp in a node's RPDO maps, as
+    the drives receive them (REAL32)."""
+    return (
+        float(rpdo[2][AUTHORITY_DECELERATION].raw),
+        float(rpdo[2][AUTHORITY_JERK].raw),
+        float(rpdo[4][AUTHORITY_TRAJECTORY_ACCELERATION].raw),
+    )
 
 
 def power_state(statusword: int) -> str:

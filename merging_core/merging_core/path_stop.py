@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import ruckig
@@ -46,6 +47,9 @@ RESTING_SPEED = 1e-9  # m/s: an axis slower than this sets no bound on the ramp
 STOP_TIGHTENING = 8  # checked steps a fault's stop design takes towards the e-stop limits (~3 ms of one core)
 TIGHTEN_GROWTH = 4.0  # at most this factor on deceleration and jerk per tightening step
 TIGHTEN_TOLERANCE = 2e-3  # relative room below which tightening ends
+TRACKING_ROOM = 1e-6  # relative: a tracking ramp's design stays this far inside the bounds it is checked against
+TRACKING_RETRY_ROOM = 2e-3  # relative: and a retry, scaled by the room its predecessor's peaks left, this far
+MIN_TRACKED_SPEED = 0.5  # a tracked axis' trajectory keeps at least this fraction of its speed over the ramp
 RESTING_RAMP = (1e3, 1e6)  # 1/s, 1/s^2: the ramp when nothing moves (it is over within ~0.1 ms)
 
 
@@ -68,32 +72,91 @@ class ClockRamp:
     @property
     def standstill(self) -> float:
         """The trajectory clock value (s) at which the axes stand still."""
-        return self.tau0 + float(self._phases.states[-1, 0])
+        return self.tau0 + float(self._advance(np.array([self.duration]))[0][0])
 
     @property
     def phase_starts(self) -> np.ndarray:
         """s from the start at which kappa_ddot jumps."""
         return self._phases.starts
 
+    def _advance(self, elapsed: np.ndarray):
+        """(tau - tau0, kappa, kappa_dot, kappa_ddot) at elapsed s from the start."""
+        return self._phases.evaluate(elapsed)
+
     def clock(self, t):
         """(tau, kappa, kappa_dot, kappa_ddot) at t (scalar or array, s)."""
         t = np.asarray(t, dtype=float)
-        elapsed, rate, rate_change, rate_jerk = self._phases.evaluate(t - self.start)
+        advance, rate, rate_change, rate_jerk = self._advance(t - self.start)
         before = t < self.start
-        tau = np.where(before, t, self.tau0 + elapsed)
+        tau = np.where(before, t, self.tau0 + advance)
         return tau, np.where(before, 1.0, rate), np.where(before, 0.0, rate_change), np.where(before, 0.0, rate_jerk)
 
 
 class StopRamp(ClockRamp):
-    """The common ramp: kappa from 1 to 0 in three phases of constant kappa_ddot (-jerk, 0, +jerk) from start,
-    |kappa_dot| <= deceleration (1/s), |kappa_ddot| <= jerk (1/s^2)."""
+    """The common ramp, kappa from 1 to 0 from start: the clock on which a virtual axis stops as fast as it can,
+    within |p_ddot| <= deceleration (1/s) and |p_dddot| <= jerk (1/s^2). Its trajectory p(u) = u + c u^2 / 2 (u = tau -
+    start) has speed 1 at the start and is accelerated by the trajectory itself at c = trajectory_acceleration (1/s).
+    With c = q''/q' of the axis whose own stop is the longest and its e-stop limits over its speed, that axis makes
+    exactly its own shortest stop (where its trajectory's acceleration is constant over the ramp); c = 0 is the
+    symmetric ramp kappa_ddot -jerk, 0, +jerk. ValueError when the trajectory would come to rest (1 + c u = 0)
+    before the standstill, or the virtual axis cannot stop without moving back (c^2 > 2 jerk)."""
 
-    def __init__(self, start: float, deceleration: float, jerk: float):
-        self.deceleration, self.jerk = deceleration, jerk
-        jerk_time = min(deceleration / jerk, math.sqrt(1.0 / jerk))
-        constant_time = max(0.0, (1.0 - jerk * jerk_time**2) / (jerk * jerk_time))
-        durations = np.array([jerk_time, constant_time, jerk_time])
-        super().__init__(start, start, JerkPhases((0.0, 1.0, 0.0), durations, np.array([-jerk, 0.0, jerk])))
+    def __init__(self, start: float, deceleration: float, jerk: float, trajectory_acceleration: float = 0.0):
+        self.deceleration, self.jerk, self.trajectory_acceleration = deceleration, jerk, trajectory_acceleration
+        super().__init__(start, start, velocity_stop((1.0, trajectory_acceleration), (deceleration, jerk)))
+        self.rest_margin = 1.0 + 2.0 * trajectory_acceleration * float(self._phases.states[-1, 0])
+        grid = np.union1d(np.linspace(0.0, self.duration, DESIGN_SAMPLES + 1), self.phase_starts)
+        if self.rest_margin <= 0.0 or self._phases.evaluate(grid)[1].min() < -RESTING_SPEED:
+            raise ValueError(
+                f"a stop ramp with trajectory acceleration {trajectory_acceleration} 1/s, deceleration "
+                f"{deceleration} 1/s and jerk {jerk} 1/s^2 ends after its trajectory comes to rest, or moves back"
+            )
+
+    @property
+    def shape(self) -> tuple[float, float, float]:
+        """(deceleration, jerk, trajectory_acceleration): with the start, what PathStop and the drives carry."""
+        return self.deceleration, self.jerk, self.trajectory_acceleration
+
+    @cached_property
+    def peak_rates(self) -> tuple[float, float]:
+        """(peak |kappa_dot| 1/s, peak |kappa_ddot| 1/s^2) over the ramp."""
+        grid = np.union1d(np.linspace(0.0, self.duration, DESIGN_SAMPLES + 1), self.phase_starts)
+        _, _, rate_change, rate_jerk = self._advance(np.union1d(grid, grid[1:] - BOUNDARY_SIDE))
+        return float(np.abs(rate_change).max()), float(np.abs(rate_jerk).max())
+
+    def _advance(self, elapsed: np.ndarray):
+        """The virtual axis' stop p(t) mapped to the clock: u = 2 p / (1 + r), kappa = p_dot / r with
+        r = sqrt(1 + 2 c p), and its derivatives."""
+        position, velocity, acceleration, jerk = self._phases.evaluate(elapsed)
+        c = self.trajectory_acceleration
+        if c == 0.0:
+            return position, velocity, acceleration, jerk
+        r = np.sqrt(np.maximum(1.0 + 2.0 * c * position, min(1.0, self.rest_margin)))  # rounding only
+        return (
+            2.0 * position / (1.0 + r),
+            velocity / r,
+            acceleration / r - c * velocity**2 / r**3,
+            jerk / r - 3.0 * c * acceleration * velocity / r**3 + 3.0 * c**2 * velocity**3 / r**5,
+        )
+
+
+def velocity_stop(state: tuple[float, float], limits: tuple[float, float]) -> JerkPhases:
+    """The shortest jerk-limited stop from (velocity, acceleration) > 0 to rest within limits (|acceleration|,
+    |jerk|), as phases of constant jerk from position 0 (ruckig's velocity interface)."""
+    parameters = ruckig.InputParameter(1)
+    parameters.control_interface = ruckig.ControlInterface.Velocity
+    parameters.current_position, parameters.current_velocity = [0.0], [state[0]]
+    parameters.current_acceleration = [state[1]]
+    parameters.target_velocity, parameters.target_acceleration = [0.0], [0.0]
+    parameters.max_velocity = [abs(state[0]) + 1.0]
+    parameters.max_acceleration, parameters.max_jerk = [limits[0]], [limits[1]]
+    trajectory = ruckig.Trajectory(1)
+    ruckig.Ruckig(1).calculate(parameters, trajectory)
+    profile = trajectory.profiles[0][0]
+    durations, jerks = list(profile.t), list(profile.j)
+    if profile.brake.duration > 0.0:
+        durations, jerks = list(profile.brake.t) + durations, list(profile.brake.j) + jerks
+    return JerkPhases((0.0, state[0], state[1]), np.array(durations), np.array(jerks))
 
 
 def ruckig_ramp(t0: float, state: tuple[float, float, float], tau_end: float, limits: tuple[float, float]):
@@ -129,11 +192,12 @@ def join_ramp(t0: float, state: tuple[float, float, float], ramp: StopRamp) -> C
     where it does: the gentlest such ramp, its limits scaled up from ramp's until the standstill is reachable
     (a late driver must brake harder to stop at the same point; DESIGN_MARGIN absorbs a few ms of lateness)."""
     tau_end = max(ramp.standstill, state[0])
+    rates = ramp.peak_rates
 
     def attempt(index: int) -> ClockRamp | None:
         scale = JOIN_SCALES[index]
         try:
-            return ruckig_ramp(t0, state, tau_end, (ramp.deceleration * scale, ramp.jerk * scale))
+            return ruckig_ramp(t0, state, tau_end, (rates[0] * scale, rates[1] * scale))
         except ruckig.RuckigError:
             return None
 
@@ -231,7 +295,43 @@ def design_stop(
         ramp = StopRamp(start, ramp.deceleration * 0.8, ramp.jerk * 0.8)
     else:
         return ramp
+    if tightening > 0:
+        tracking = tracking_stop(start, sample, a_bound * (1.0 - TRACKING_ROOM), j_bound * (1.0 - TRACKING_ROOM))
+        for _ in range(DESIGN_PASSES if tracking is not None else 0):
+            if tracking.duration >= ramp.duration:
+                break
+            tracking_peaks = ramp_peaks(tracking, sample)
+            with np.errstate(divide="ignore"):
+                room = np.array([np.min(a_bound / tracking_peaks[0]), np.min(j_bound / tracking_peaks[1])])
+            if np.all(room >= 1.0):
+                ramp, peak_a, peak_j = tracking, *tracking_peaks
+                break
+            # another axis, or the tracked one where its trajectory's acceleration changes, leaves the limits
+            shape = np.array(tracking.shape[:2]) * np.minimum(room, 1.0) * (1.0 - TRACKING_RETRY_ROOM)
+            tracking = StopRamp(start, *shape, tracking.trajectory_acceleration)
     return tighten_stop(ramp, (peak_a, peak_j), sample, a_bound, j_bound, tightening)
+
+
+def tracking_stop(start: float, sample: TrajectorySampler, a_bound: np.ndarray, j_bound: np.ndarray):
+    """The StopRamp on which the axis whose own stop within a_bound and j_bound (k,) is the longest makes exactly
+    that stop (where its trajectory's acceleration is constant over the ramp): no path-consistent stop is shorter.
+    None when its trajectory would come to rest (its speed falling to under MIN_TRACKED_SPEED of the start's)
+    before the standstill; the other axes are not checked here."""
+    velocity, acceleration = (x[0] for x in sample(np.array([start]))[:2])
+    own = [
+        minimum_stop_time(v, a, sa, sj) if abs(v) > RESTING_SPEED else 0.0
+        for v, a, sa, sj in zip(velocity, acceleration, a_bound, j_bound, strict=True)
+    ]
+    limiting = int(np.argmax(own))
+    speed = abs(float(velocity[limiting]))
+    if speed <= RESTING_SPEED:
+        return None
+    c = float(acceleration[limiting] / velocity[limiting])
+    try:
+        ramp = StopRamp(start, float(a_bound[limiting]) / speed, float(j_bound[limiting]) / speed, c)
+    except ValueError:
+        return None
+    return ramp if ramp.rest_margin >= MIN_TRACKED_SPEED**2 else None
 
 
 def tighten_stop(
@@ -252,7 +352,9 @@ def tighten_stop(
             factor = np.minimum(room, TIGHTEN_GROWTH)
             if np.all(factor <= 1.0 + TIGHTEN_TOLERANCE):
                 break
-        candidate = StopRamp(ramp.start, ramp.deceleration * factor[0], ramp.jerk * factor[1])
+        candidate = StopRamp(
+            ramp.start, ramp.deceleration * factor[0], ramp.jerk * factor[1], ramp.trajectory_acceleration
+        )
         candidate_peaks = ramp_peaks(candidate, sample)
         if np.all(candidate_peaks[0] <= a_bound) and np.all(candidate_peaks[1] <= j_bound):
             ramp, peaks, factor = candidate, candidate_peaks, None
@@ -263,20 +365,8 @@ def tighten_stop(
 
 def minimum_stop_time(velocity: float, acceleration: float, a_stop: float, j_stop: float) -> float:
     """s: the shortest jerk-limited stop of one axis from (velocity, acceleration) within a_stop and j_stop (a lower
-    bound for any stop of a path that contains this axis; ruckig's velocity interface)."""
-    parameters = ruckig.InputParameter(1)
-    parameters.control_interface = ruckig.ControlInterface.Velocity
-    parameters.current_position, parameters.current_velocity = [0.0], [velocity]
-    parameters.current_acceleration = [float(np.clip(acceleration, -a_stop, a_stop))]
-    parameters.target_velocity, parameters.target_acceleration = [0.0], [0.0]
-    parameters.max_velocity, parameters.max_acceleration, parameters.max_jerk = (
-        [abs(velocity) + 1.0],
-        [a_stop],
-        [j_stop],
-    )
-    trajectory = ruckig.Trajectory(1)
-    ruckig.Ruckig(1).calculate(parameters, trajectory)
-    return trajectory.duration
+    bound for any stop of a path that contains this axis)."""
+    return velocity_stop((velocity, float(np.clip(acceleration, -a_stop, a_stop))), (a_stop, j_stop)).duration
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 import ruckig
-from hypothesis import given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from scipy.integrate import cumulative_trapezoid
 
 from merging_core.joint_trajectory import AxisState, ReceivedTrajectory, accept_trajectory
 from merging_core.movement_authority import AUTHORITY_STEP_NS, authority_start_ns, shortest_lead
@@ -22,21 +23,20 @@ from merging_core.path_stop import (
     ramp_start_ns,
     ruckig_ramp,
     trajectory_sampler,
+    velocity_stop,
 )
 from merging_core.planner import MergeSpec, plan_merge
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
+from tests.cells import merges
 
 JOINTS = ["x", "y", "z"]
 START = 100.0  # s, the trajectories' common start on the test clock
 
 
-@pytest.fixture(scope="module")
-def trajectories():
-    """The four positioners' trajectories of a default-scenario plan, with the points the planner publishes."""
-    model = load_model(default_model_path())
-    initial = Pose.from_xyz_angles(np.array([20.0, -15.0, 10.0]) * 1e-3, np.radians([0.3, -0.2, 0.25]))
-    verified = plan_merge(model, MergeSpec(initial, Pose.identity()))
+def held_trajectories(verified) -> list:
+    """The four positioners' trajectories of a verified plan, with the points the planner publishes, as the drivers
+    accept them."""
     points = verified.report.points
     result = []
     for i in range(4):
@@ -52,7 +52,24 @@ def trajectories():
                 JOINTS, stroke, START, rest,
             )
         )  # fmt: skip
-    return model, verified.plan, result
+    return result
+
+
+@pytest.fixture(scope="module")
+def trajectories():
+    """A default-scenario plan and its trajectories."""
+    model = load_model(default_model_path())
+    initial = Pose.from_xyz_angles(np.array([20.0, -15.0, 10.0]) * 1e-3, np.radians([0.3, -0.2, 0.25]))
+    verified = plan_merge(model, MergeSpec(initial, Pose.identity()))
+    return model, verified.plan, held_trajectories(verified)
+
+
+def stop_ramp_or_skip(*shape) -> StopRamp:
+    """StopRamp(*shape), or the example skipped where the virtual axis cannot stop without moving back."""
+    try:
+        return StopRamp(*shape)
+    except ValueError:
+        assume(False)
 
 
 def sampler(held):
@@ -122,9 +139,56 @@ def test_a_tightened_stop_stays_within_the_limits_and_is_never_longer(trajectori
         minimum_stop_time(v, a, sa, sj)
         for v, a, sa, sj in zip(velocity[0], acceleration[0], a_stop, j_stop, strict=True)
     )
-    # measured on the default plan: <= 1.26 x the bound (just before the alignment's end, the trajectory braking at
-    # a_max), against 1.76 x for the one-pass design; the ramp family (kappa_ddot -J, 0, +J) limits it there
-    assert ramp.duration <= 1.3 * shortest + 0.003
+    # measured on the default plan: <= 1.035 x the bound (where the trajectory's own acceleration changes over the
+    # ramp: the jerk phases before and at the end of braking), against 1.76 x for the one-pass design
+    assert ramp.duration <= 1.05 * shortest + 0.003  # at rest: ~2 ms
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(merges(), st.floats(0.02, 0.98))
+def test_a_faults_stop_on_a_random_cell_is_within_the_limits_and_5_percent_of_the_bound(merge, fraction):
+    """Random layouts, inertias, slider masses, nominal poses and targets, stopped anywhere: every axis within
+    a_stop and j_stop at 20 kHz, the rigid-body path kept, and standstill within 1.05 x the shortest stop any one
+    axis allows from its state (measured here: <= 1.036)."""
+    model, initial, target = merge
+    verified = plan_merge(model, MergeSpec(initial, target))
+    held = held_trajectories(verified)
+    a_stop, j_stop = model.axis_limit("a_stop"), model.axis_limit("j_stop")
+    start = START + fraction * verified.plan.duration
+    ramp = design_stop(start, sampler(held), a_stop, j_stop, STOP_TIGHTENING)
+    peak_a, peak_j = ramp_peaks(ramp, sampler(held), rate=20000.0)
+    assert np.all(peak_a <= a_stop * (1 + 1e-6)) and np.all(peak_j <= j_stop * (1 + 1e-6))
+    velocity, acceleration, _ = sampler(held)(np.array([start]))
+    shortest = max(
+        minimum_stop_time(v, a, sa, sj)
+        for v, a, sa, sj in zip(velocity[0], acceleration[0], a_stop, j_stop, strict=True)
+    )
+    assert shortest <= ramp.duration * (1 + 1e-6) and ramp.duration <= 1.05 * shortest + 0.003  # at rest: ~2 ms
+    final = sampler(held)(ramp.clock(np.array([ramp.end_time]))[0])[0] * ramp.clock(ramp.end_time)[1]
+    assert np.abs(final).max() < 1e-12
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(1.0, 20.0), st.floats(20.0, 500.0), st.floats(-0.8, 1.0))
+def test_a_ramp_with_trajectory_acceleration_stops_its_virtual_axis_as_fast_as_it_can(deceleration, jerk, share):
+    """The virtual axis p(u) = u + c u^2 / 2 on the ramp's clock makes exactly the shortest stop from (1, c) within
+    the ramp's limits (c = share x deceleration); the clock is continuous, its derivatives are its rates, and it
+    ends at rest at its standstill."""
+    c = share * deceleration
+    ramp = stop_ramp_or_skip(10.0, deceleration, jerk, c)
+    t = np.linspace(ramp.start - 0.01, ramp.end_time + 0.01, 40001)
+    tau, kappa, kappa_dot, kappa_ddot = ramp.clock(t)
+    u = tau - ramp.start
+    virtual_speed = np.where(t < ramp.start, 1.0 + c * u, (1.0 + c * u) * kappa)
+    reference = velocity_stop((1.0, c), (deceleration, jerk)).evaluate(t - ramp.start)[1]
+    np.testing.assert_allclose(virtual_speed[t >= ramp.start], reference[t >= ramp.start], atol=1e-9)
+    assert kappa[-1] == pytest.approx(0.0, abs=1e-9) and tau[-1] == pytest.approx(ramp.standstill, abs=1e-12)
+    # each rate is the derivative of the one before: integrated, it gives it back (across the jerk steps too)
+    for value, rate in ((tau, kappa), (kappa, kappa_dot), (kappa_dot, kappa_ddot)):
+        integrated = value[0] + cumulative_trapezoid(rate, t, initial=0.0)
+        # the trapezoid's error: up to half a step's change at each of the (at most 9) jumps of kappa_ddot
+        assert np.abs(integrated - value).max() <= 10.0 * (t[1] - t[0]) * np.abs(rate).max() + 1e-9
+    assert np.all(kappa >= -1e-12)
 
 
 def test_ramp_is_continuous_and_ends_at_its_standstill():
@@ -139,9 +203,9 @@ def test_ramp_is_continuous_and_ends_at_its_standstill():
 
 
 @settings(max_examples=30, deadline=None)
-@given(st.floats(0.0, 0.02), st.floats(1.0, 20.0), st.floats(20.0, 500.0))
-def test_a_late_driver_joins_without_a_jump_and_stands_still_at_the_same_point(lateness, deceleration, jerk):
-    ramp = StopRamp(10.0, deceleration, jerk)
+@given(st.floats(0.0, 0.02), st.floats(1.0, 20.0), st.floats(20.0, 500.0), st.floats(-0.4, 0.4))
+def test_a_late_driver_joins_without_a_jump_and_stands_still_at_the_same_point(lateness, deceleration, jerk, share):
+    ramp = stop_ramp_or_skip(10.0, deceleration, jerk, share * deceleration)
     now = ramp.start + lateness
     joined = join_ramp(now, (now, 1.0, 0.0), ramp)
     tau, kappa, kappa_dot, _ = joined.clock(np.array([now, joined.end_time]))
@@ -151,9 +215,10 @@ def test_a_late_driver_joins_without_a_jump_and_stands_still_at_the_same_point(l
     t = np.linspace(now, joined.end_time, 2001)
     assert np.all(joined.clock(t)[1] >= -1e-12)  # never backwards along the path
     # the gentlest join of the ladder: 2 % softer limits cannot reach the standstill without going backwards
-    scale = np.abs(joined.clock(t)[2]).max() / deceleration
+    peak_rate_change, peak_rate_jerk = ramp.peak_rates
+    scale = np.abs(joined.clock(t)[2]).max() / peak_rate_change
     if scale > JOIN_SCALES[0] * 1.02:
-        softer = (deceleration * scale / 1.02, jerk * scale / 1.02)
+        softer = (peak_rate_change * scale / 1.02, peak_rate_jerk * scale / 1.02)
         with pytest.raises(ruckig.RuckigError):
             ruckig_ramp(now, (now, 1.0, 0.0), ramp.standstill, softer)
 

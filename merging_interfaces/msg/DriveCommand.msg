@@ -8,8 +8,9 @@ std_msgs/Header header                       # stamp = when sent, on the common 
 uint64 sequence                              # counts up by one per message from 0
 builtin_interfaces/Time trajectory_start     # the trajectory this authority is for (its start on the common clock)
 builtin_interfaces/Time ramp_start           # s of the common clock at which the ramp begins
-float64 path_deceleration                    # 1/s, peak |d kappa / dt| of the ramp
-float64 path_jerk                            # 1/s^2, peak |d^2 kappa / dt^2| of the ramp
+float64 path_deceleration                    # 1/s, the ramp's deceleration limit (PathStop)
+float64 path_jerk                            # 1/s^2, the ramp's jerk limit (PathStop)
+float64 trajectory_acceleration              # 1/s, the ramp's trajectory acceleration (PathStop; 0 for an authority)
 bool stopping                                # true: a coordinated stop (origin, reason); false: the authority's end
 string origin                                # for a stop: the node that decided it
 string reason                                # for a stop: what was detected, with the value and the limit

@@ -36,7 +36,9 @@ def stop_command(msg: PathStopMsg, epoch_ns: int = 0) -> StopCommand:
     """A heard PathStop, times in s after epoch_ns; a request (path_deceleration 0) carries no ramp."""
     ramp = None
     if msg.path_deceleration > 0.0:
-        ramp = StopRamp(seconds(msg.header.stamp, epoch_ns), msg.path_deceleration, msg.path_jerk)
+        ramp = StopRamp(
+            seconds(msg.header.stamp, epoch_ns), msg.path_deceleration, msg.path_jerk, msg.trajectory_acceleration
+        )
     return StopCommand(ramp, msg.origin, msg.reason)
 
 
@@ -48,6 +50,7 @@ def drive_command(grant: AuthorityGrant, sequence: int, stamp_ns: int, epoch_ns:
         ramp_start=time_msg(round(grant.ramp.start * 1e9) + epoch_ns),
         path_deceleration=grant.ramp.deceleration,
         path_jerk=grant.ramp.jerk,
+        trajectory_acceleration=grant.ramp.trajectory_acceleration,
         stopping=grant.stopping,
         origin=grant.origin,
         reason=grant.reason,
@@ -60,5 +63,7 @@ def authority_grant(msg: DriveCommand, epoch_ns: int = 0) -> AuthorityGrant | No
     """A heard DriveCommand, times in s after epoch_ns; None for a heartbeat that grants nothing (no trajectory)."""
     if msg.path_deceleration <= 0.0:
         return None
-    ramp = StopRamp(seconds(msg.ramp_start, epoch_ns), msg.path_deceleration, msg.path_jerk)
+    ramp = StopRamp(
+        seconds(msg.ramp_start, epoch_ns), msg.path_deceleration, msg.path_jerk, msg.trajectory_acceleration
+    )
     return AuthorityGrant(seconds(msg.trajectory_start, epoch_ns), ramp, msg.stopping, msg.origin, msg.reason)

@@ -295,11 +295,7 @@ class EmulatedPositionerDrives:
             if drive.state == "FAULT REACTION ACTIVE" and not stopping:
                 return  # a faulted drive takes no more authority, only a coordinated stop
             start = (drive.trajectory_start_ns - self.epoch_ns) * 1e-9
-            ramp = StopRamp(
-                start + float(pdo_map[profile.AUTHORITY_RAMP_START].raw),
-                float(rpdo[2][profile.AUTHORITY_DECELERATION].raw),
-                float(rpdo[2][profile.AUTHORITY_JERK].raw),
-            )
+            ramp = StopRamp(start + float(pdo_map[profile.AUTHORITY_RAMP_START].raw), *profile.ramp_shape(rpdo))
             grant = AuthorityGrant(start, ramp, stopping, f"node {drive.node.id}", "halt" if stopping else "")
             self.events.append((drive.axis, grant))
 
