@@ -81,18 +81,24 @@ def axis_forces(
     plus each slider's own weight and inertia on its own axis (eq. 8). Distributing L through W^+ instead would
     add a false internal force (I - W^+ W)(-L) whenever the slider masses differ."""
     matrices = np.reshape(rotation_matrices, (-1, 3, 3))
+    if len(matrices) > 1 and np.array_equal(matrices, np.broadcast_to(matrices[0], matrices.shape)):
+        matrices = matrices[:1]  # one attitude (a translation): one W and one inertia for every sample
     wrench = part_wrench(model, matrices, com_acceleration, angular_velocity, angular_acceleration, gravity)
     loads = slider_loads(model, axis_accelerations, gravity).reshape(-1, 12)
     return min_norm_axis_forces(structure_matrix(model, matrices), wrench) + loads
 
 
 def min_norm_axis_forces(structure: np.ndarray, wrench: np.ndarray) -> np.ndarray:
-    """(n, 12) F = W^T (W W^T)^-1 P (eq. 11 with the right pseudo-inverse of the 6 x 12 W).
+    """(n, 12) F = W^T (W W^T)^-1 P (eq. 11 with the right pseudo-inverse of the 6 x 12 W), for (n, 6, 12) or one
+    (1, 6, 12) W and (n, 6) P.
 
     Solves the 6 x 6 SPD system (W W^T) y = P by pivoted LU instead of forming an inverse; its condition number is
     cond(W)^2, about 10 for a cell whose ball joints span a few metres.
     """
     transposed = np.transpose(structure, (0, 2, 1))
+    if len(structure) == 1:  # one W for every wrench: W^+ once
+        pseudo_inverse = transposed[0] @ np.linalg.solve(structure[0] @ transposed[0], np.eye(6))
+        return np.atleast_2d(wrench) @ pseudo_inverse.T
     y = np.linalg.solve(structure @ transposed, wrench[..., None])
     return (transposed @ y)[..., 0]
 

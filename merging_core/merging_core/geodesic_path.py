@@ -45,8 +45,10 @@ class GeodesicPath:
 
     def rotation_matrices(self, s: np.ndarray) -> np.ndarray:
         """(n, 3, 3) attitudes R(s)."""
-        angle = np.atleast_1d(s)[:, None, None] * self.angle
         identity, first, second = self._rodrigues
+        if self.angle == 0.0:  # a translation
+            return np.broadcast_to(identity, (np.size(s), 3, 3))
+        angle = np.atleast_1d(s)[:, None, None] * self.angle
         return identity + np.sin(angle) * first + (1.0 - np.cos(angle)) * second
 
     def positions(self, s: np.ndarray) -> np.ndarray:
@@ -60,13 +62,18 @@ class GeodesicPath:
     def axis_derivatives(self, s: np.ndarray, matrices: np.ndarray | None = None) -> AxisPathDerivatives:
         """Axis coordinates and s-derivatives, analytic; matrices = R(s) when the caller has them."""
         s = np.atleast_1d(s)
-        matrices = self.rotation_matrices(s) if matrices is None else matrices
         n = len(s)
+        offset = np.tile(self.positions(s), 4) - self.model.axis_bases.reshape(12)
+        if self.angle == 0.0:  # a translation: every arm keeps the start's attitude, its s-derivatives vanish
+            arms = (self.model.ball_joints @ self._rodrigues[0].T).reshape(12)
+            first = np.tile(self.translation, (n, 4))
+            return AxisPathDerivatives(arms + offset, first, np.zeros((n, 12)), np.zeros((n, 12)))
+        matrices = self.rotation_matrices(s) if matrices is None else matrices
 
         def rotated(vectors: np.ndarray) -> np.ndarray:
             return np.swapaxes(matrices @ vectors.T, 1, 2).reshape(n, 12)
 
-        position = rotated(self.model.ball_joints) + np.tile(self.positions(s), 4) - self.model.axis_bases.reshape(12)
+        position = rotated(self.model.ball_joints) + offset
         first = rotated(self._arm_derivatives[0]) + np.tile(self.translation, 4)
         return AxisPathDerivatives(
             position, first, rotated(self._arm_derivatives[1]), rotated(self._arm_derivatives[2])

@@ -78,39 +78,55 @@ class Plan:
     def phase_duration(self, phase: str) -> float:
         return float(sum(segment.duration for segment in self.segments if segment.phase == phase))
 
-    def sample(self, times: np.ndarray) -> PlanSamples:
-        times = np.atleast_1d(np.asarray(times, dtype=float))
+    def _segments_at(self, times: np.ndarray):
+        """(selection, segment, (s, s_dot, s_ddot, s_dddot), rotations, derivatives, direction) for every segment
+        holding some of times: what sample and axis_forces build on."""
         starts = np.array([segment.start_time for segment in self.segments])
         index = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(self.segments) - 1)
-        n = len(times)
-        s_all, p_all, w_all = np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3))
-        matrices = np.zeros((n, 3, 3))
-        q, qd, qdd, qddd, force = (np.zeros((n, 12)) for _ in range(5))
         for k, segment in enumerate(self.segments):
             mask = index == k
             if not mask.any():
                 continue
+            if mask.all():
+                mask = slice(None)  # one segment holds every sample: no copies through a boolean index
             path = segment.path
-            s, sd, sdd, sddd = segment.scaling.evaluate(times[mask] - segment.start_time)
-            rotations = path.rotation_matrices(s)
-            d = path.axis_derivatives(s, rotations)
-            direction = path.angular_velocity_direction(rotations)
+            scaled = segment.scaling.evaluate(times[mask] - segment.start_time)
+            rotations = path.rotation_matrices(scaled[0])
+            yield (
+                mask,
+                segment,
+                scaled,
+                rotations,
+                path.axis_derivatives(scaled[0], rotations),
+                (path.angular_velocity_direction(rotations)),
+            )
+
+    def _forces(self, segment: PlanSegment, scaled, rotations, direction, axis_acceleration) -> np.ndarray:
+        _, sd, sdd, _ = scaled
+        translation = np.outer(sdd, segment.path.translation)
+        return axis_forces(
+            self.model, rotations, translation, direction * sd[:, None], direction * sdd[:, None], axis_acceleration
+        )
+
+    def sample(self, times: np.ndarray) -> PlanSamples:
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        n = len(times)
+        starts = np.array([segment.start_time for segment in self.segments])
+        index = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(self.segments) - 1)
+        s_all, p_all, w_all = np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3))
+        matrices = np.zeros((n, 3, 3))
+        q, qd, qdd, qddd, force = (np.zeros((n, 12)) for _ in range(5))
+        for mask, segment, scaled, rotations, d, direction in self._segments_at(times):
+            s, sd, sdd, sddd = scaled
             s_all[mask] = s
-            p_all[mask] = path.positions(s)
+            p_all[mask] = segment.path.positions(s)
             matrices[mask] = rotations
             w_all[mask] = direction * sd[:, None]
             q[mask] = d.position
             qd[mask] = d.first * sd[:, None]
             qdd[mask] = d.first * sdd[:, None] + d.second * (sd**2)[:, None]
             qddd[mask] = d.first * sddd[:, None] + 3.0 * d.second * (sd * sdd)[:, None] + d.third * (sd**3)[:, None]
-            force[mask] = axis_forces(
-                self.model,
-                rotations,
-                np.outer(sdd, path.translation),
-                direction * sd[:, None],
-                direction * sdd[:, None],
-                qdd[mask],
-            )
+            force[mask] = self._forces(segment, scaled, rotations, direction, qdd[mask])
         return PlanSamples(
             time=times,
             segment=index,
@@ -124,6 +140,16 @@ class Plan:
             axis_jerk=qddd,
             axis_force=force,
         )
+
+    def axis_forces(self, times: np.ndarray) -> np.ndarray:
+        """(n, 12) axis drive forces at times (s), N: sample(times).axis_force without the rest."""
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        force = np.zeros((len(times), 12))
+        for mask, segment, scaled, rotations, d, direction in self._segments_at(times):
+            _, sd, sdd, _ = scaled
+            axis_acceleration = d.first * sdd[:, None] + d.second * (sd**2)[:, None]
+            force[mask] = self._forces(segment, scaled, rotations, direction, axis_acceleration)
+        return force
 
     def knot_times(self, point_period: float) -> np.ndarray:
         """Trajectory point times (s): every segment's ends and jerk switches, and between them at most point_period

@@ -7,6 +7,25 @@ from __future__ import annotations
 import numpy as np
 
 
+def quintic_coefficients(p0, v0, a0, p1, v1, a1, h) -> tuple:
+    """(c3, c4, c5) of the quintic p0 + v0 t + a0 t^2 / 2 + c3 t^3 + c4 t^4 + c5 t^5 through the end states (p, v, a)
+    at 0 and h (h broadcast against the states' last axis by the caller)."""
+    h2 = h * h
+    c3 = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h2) / (2 * h2 * h)
+    c4 = (30 * (p0 - p1) + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h2) / (2 * h2 * h2)
+    c5 = (12 * (p1 - p0) - 6 * (v1 + v0) * h - (a0 - a1) * h2) / (2 * h2 * h2 * h)
+    return c3, c4, c5
+
+
+def evaluate_quintic(p0, v0, a0, c3, c4, c5, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Position, velocity, acceleration and jerk at t of the quintic of quintic_coefficients."""
+    position = p0 + t * (v0 + t * (a0 / 2 + t * (c3 + t * (c4 + t * c5))))
+    velocity = v0 + t * (a0 + t * (3 * c3 + t * (4 * c4 + t * 5 * c5)))
+    acceleration = a0 + t * (6 * c3 + t * (12 * c4 + t * 20 * c5))
+    jerk = 6 * c3 + t * (24 * c4 + t * 60 * c5)
+    return position, velocity, acceleration, jerk
+
+
 def quintic_hermite(p0, v0, a0, p1, v1, a1, duration, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Position, velocity, acceleration and jerk at t in [0, duration] of the quintic through the end states
     (p, v, a) at 0 and duration; every argument broadcasts (duration and t: shape (n,) or scalars, states (n, k)).
@@ -15,15 +34,7 @@ def quintic_hermite(p0, v0, a0, p1, v1, a1, duration, t) -> tuple[np.ndarray, np
         h, t = np.asarray(duration, dtype=float)[..., None], np.asarray(t, dtype=float)[..., None]
     else:
         h, t = float(duration), float(t)
-    h2 = h * h
-    c3 = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h2) / (2 * h2 * h)
-    c4 = (30 * (p0 - p1) + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h2) / (2 * h2 * h2)
-    c5 = (12 * (p1 - p0) - 6 * (v1 + v0) * h - (a0 - a1) * h2) / (2 * h2 * h2 * h)
-    position = p0 + t * (v0 + t * (a0 / 2 + t * (c3 + t * (c4 + t * c5))))
-    velocity = v0 + t * (a0 + t * (3 * c3 + t * (4 * c4 + t * 5 * c5)))
-    acceleration = a0 + t * (6 * c3 + t * (12 * c4 + t * 20 * c5))
-    jerk = 6 * c3 + t * (24 * c4 + t * 60 * c5)
-    return position, velocity, acceleration, jerk
+    return evaluate_quintic(p0, v0, a0, *quintic_coefficients(p0, v0, a0, p1, v1, a1, h), t)
 
 
 def sample_points(
@@ -33,18 +44,17 @@ def sample_points(
     states (n, k); piece k covers [times[k], times[k+1]) and the last point holds (at rest) after the end."""
     at = np.asarray(at, dtype=float)
     piece = np.clip(np.searchsorted(times, at, side="right") - 1, 0, len(times) - 2)
-    start, end = piece, piece + 1
-    local = np.clip(at - times[start], 0.0, None)
-    result = quintic_hermite(
-        positions[start],
-        velocities[start],
-        accelerations[start],
-        positions[end],
-        velocities[end],
-        accelerations[end],
-        times[end] - times[start],
-        np.minimum(local, times[end] - times[start]),
+    # the coefficients of the pieces the samples fall in, once per piece (a piece holds many samples)
+    first, last = int(piece.min(initial=0)), int(piece.max(initial=0)) + 1
+    ends = slice(first + 1, last + 1)
+    durations = times[ends] - times[first:last]
+    p0, v0, a0 = positions[first:last], velocities[first:last], accelerations[first:last]
+    coefficients = quintic_coefficients(
+        p0, v0, a0, positions[ends], velocities[ends], accelerations[ends], durations[:, None]
     )
+    local = piece - first
+    t = np.minimum(np.clip(at - times[piece], 0.0, None), durations[local])[:, None]
+    result = evaluate_quintic(p0[local], v0[local], a0[local], *(c[local] for c in coefficients), t)
     after = at >= times[-1]
     if after.any():
         position, velocity, acceleration, jerk = result

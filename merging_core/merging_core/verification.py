@@ -22,6 +22,7 @@ LIMIT_TOLERANCE = 1e-9  # relative
 POSE_TOLERANCE = 1e-9  # m and rad
 RIGIDITY_TOLERANCE = 1e-9  # m
 VERIFY_CHUNK = 20_000  # samples checked at once (~60 MB of arrays)
+JOINT_PAIRS = np.triu_indices(4, 1)  # the six pairs of ball joints whose distances a rigid part keeps
 AXIS_PEAK_MAXIMA = ("max_position", "velocity", "acceleration", "jerk", "force")
 
 
@@ -75,16 +76,19 @@ def piece_ends(points: PlanSamples) -> ExecutedReference:
     return ExecutedReference(knots[1:], *quintic_hermite(q[:-1], v[:-1], a[:-1], q[1:], v[1:], a[1:], steps, steps))
 
 
-def _check_limit(model, name: str, unit: str, values: np.ndarray, limits: np.ndarray, times: np.ndarray) -> None:
-    excess = np.abs(values) - limits * (1.0 + LIMIT_TOLERANCE)
-    sample, axis = np.unravel_index(np.argmax(excess / limits), excess.shape)
-    if excess[sample, axis] > 0.0:
-        over = abs(values[sample, axis]) - limits[axis]
-        raise PlanningError(
-            ErrorCode.VERIFICATION_FAILED,
-            f"{model.joint_names[axis]}: |{name}| = {abs(values[sample, axis]):.9g} {unit} exceeds the limit "
-            f"{limits[axis]:.9g} {unit} by {over:.3g} {unit} ({over / limits[axis]:.2e} relative) at t = {times[sample]:.4f} s",
-        )
+def _check_limit(model, name: str, unit: str, values: np.ndarray, limits: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """(k,) peak |values| per axis; PlanningError at the sample of the largest relative excess if one exceeds."""
+    peaks = np.abs(values).max(axis=0)
+    if np.all(peaks <= limits * (1.0 + LIMIT_TOLERANCE)):
+        return peaks
+    axis = int(np.argmax(peaks / limits))
+    sample = int(np.argmax(np.abs(values[:, axis])))
+    over = abs(values[sample, axis]) - limits[axis]
+    raise PlanningError(
+        ErrorCode.VERIFICATION_FAILED,
+        f"{model.joint_names[axis]}: |{name}| = {abs(values[sample, axis]):.9g} {unit} exceeds the limit "
+        f"{limits[axis]:.9g} {unit} by {over:.3g} {unit} ({over / limits[axis]:.2e} relative) at t = {times[sample]:.4f} s",
+    )
 
 
 def _check_reference(model, executed: ExecutedReference) -> tuple[AxisPeaks, float]:
@@ -92,9 +96,14 @@ def _check_reference(model, executed: ExecutedReference) -> tuple[AxisPeaks, flo
     largest ball-joint distance change (m)."""
     times, q = executed.time, executed.position
     low, high = model.axis_limit("stroke_min"), model.axis_limit("stroke_max")
-    for bound, values, side in ((low, -q + low, "below"), (high, q - high, "above")):
-        sample, axis = np.unravel_index(np.argmax(values), values.shape)
-        if values[sample, axis] > LIMIT_TOLERANCE * abs(bound[axis]):
+    lowest, highest = q.min(axis=0), q.max(axis=0)
+    for bound, excess, extreme, side in (
+        (low, low - lowest, np.argmin, "below"),
+        (high, highest - high, np.argmax, "above"),
+    ):
+        axis = int(np.argmax(excess))
+        if excess[axis] > LIMIT_TOLERANCE * abs(bound[axis]):
+            sample = int(extreme(q[:, axis]))
             raise PlanningError(
                 ErrorCode.VERIFICATION_FAILED,
                 f"{model.joint_names[axis]}: position {q[sample, axis]:.9g} m is {side} the stroke limit "
@@ -105,27 +114,24 @@ def _check_reference(model, executed: ExecutedReference) -> tuple[AxisPeaks, flo
         ("acceleration", "m/s^2", executed.acceleration, "a_max"),
         ("jerk", "m/s^3", executed.jerk, "j_max"),
     )
-    for name, unit, values, limit in checks:
-        _check_limit(model, name, unit, values, model.axis_limit(limit), times)
-    joints = (q.reshape(-1, 4, 3) + model.axis_bases)[:, :, None, :]
-    distances = np.linalg.norm(joints - joints.transpose(0, 2, 1, 3), axis=-1)
-    nominal = np.linalg.norm(model.ball_joints[:, None] - model.ball_joints[None], axis=-1)
+    velocity, acceleration, jerk = (
+        _check_limit(model, name, unit, values, model.axis_limit(limit), times) for name, unit, values, limit in checks
+    )
+    joints = q.reshape(-1, 4, 3) + model.axis_bases
+    first, second = JOINT_PAIRS
+    differences = joints[:, first] - joints[:, second]
+    distances = np.sqrt(np.einsum("npk,npk->np", differences, differences))
+    nominal = np.linalg.norm(model.ball_joints[first] - model.ball_joints[second], axis=-1)
     distance_error = np.abs(distances - nominal)
-    worst = np.unravel_index(np.argmax(distance_error), distance_error.shape)
-    if distance_error[worst] > RIGIDITY_TOLERANCE:
+    sample, pair = np.unravel_index(np.argmax(distance_error), distance_error.shape)
+    if distance_error[sample, pair] > RIGIDITY_TOLERANCE:
         raise PlanningError(
             ErrorCode.VERIFICATION_FAILED,
-            f"ball joints {worst[1] + 1} and {worst[2] + 1} change distance by {distance_error[worst]:.3g} m at "
-            f"t = {times[worst[0]]:.4f} s (rigid-body tolerance {RIGIDITY_TOLERANCE:g} m)",
+            f"ball joints {first[pair] + 1} and {second[pair] + 1} change distance by "
+            f"{distance_error[sample, pair]:.3g} m at t = {times[sample]:.4f} s (rigid-body tolerance "
+            f"{RIGIDITY_TOLERANCE:g} m)",
         )
-    peaks = AxisPeaks(
-        min_position=q.min(axis=0),
-        max_position=q.max(axis=0),
-        velocity=np.abs(executed.velocity).max(axis=0),
-        acceleration=np.abs(executed.acceleration).max(axis=0),
-        jerk=np.abs(executed.jerk).max(axis=0),
-        force=np.zeros(q.shape[1]),
-    )
+    peaks = AxisPeaks(lowest, highest, velocity, acceleration, jerk, force=np.zeros(q.shape[1]))
     return peaks, float(distance_error.max())
 
 
@@ -151,9 +157,8 @@ def verify_plan(plan: Plan, rate: float = 1000.0, point_period: float = POINT_PE
         chunk = times[first : first + VERIFY_CHUNK]
         executed = executed_reference(points, chunk)
         chunk_peaks, chunk_distance = _check_reference(model, executed)
-        forces = plan.sample(chunk).axis_force
-        _check_limit(model, "force", "N", forces, f_max, chunk)
-        chunk_peaks = dataclasses.replace(chunk_peaks, force=np.abs(forces).max(axis=0))
+        force = _check_limit(model, "force", "N", plan.axis_forces(chunk), f_max, chunk)
+        chunk_peaks = dataclasses.replace(chunk_peaks, force=force)
         peaks, distance_error = _merged(peaks, chunk_peaks), max(distance_error, chunk_distance)
     final = forward_kinematics(model, executed.position[-1]).pose
     position_error, orientation_error = final.distance_to(plan.target_pose)

@@ -22,6 +22,7 @@ from merging_core.reference.force_distribution import (
     minimize_paper_objective,
     paper_objective,
 )
+from tests.cells import cells
 
 vec = st.tuples(*[st.floats(-1.0, 1.0)] * 3).map(np.array)
 rotvec = st.tuples(*[st.floats(-0.05, 0.05)] * 3).map(np.array)
@@ -144,3 +145,18 @@ def test_paper_objective_optimum_is_the_min_norm_force(model):
         np.testing.assert_allclose(velocities, twist_jacobian(model, rotation) @ twist, atol=1e-9)
         internal = null_space_basis(structure) @ np.full(6, 100.0)
         assert paper_objective(forces, velocities, 1.0, c2) < paper_objective(forces + internal, velocities, 1.0, c2)
+
+
+@settings(max_examples=30, deadline=None)
+@given(cells(), rotvec, st.lists(st.tuples(vec, vec, vec), min_size=2, max_size=6))
+def test_one_attitude_gives_the_forces_each_sample_gives_alone(cell, rv, motions):
+    """A translation's samples share one attitude: axis_forces then uses one W^+ and one inertia for all of them,
+    and gives what each sample gives on its own (random cells: unequal slider masses, full inertia tensors)."""
+    rotation = Rotation.from_rotvec(rv).as_matrix()
+    a, w, alpha = (np.array([m[k] for m in motions]) * scale for k, scale in ((0, 0.01), (1, 0.01), (2, 0.001)))
+    axis_accelerations = np.tile(a, 4)
+    together = axis_forces(cell, np.repeat(rotation[None], len(motions), axis=0), a, w, alpha, axis_accelerations)
+    alone = np.concatenate(
+        [axis_forces(cell, rotation, a[k], w[k], alpha[k], axis_accelerations[k : k + 1]) for k in range(len(motions))]
+    )
+    np.testing.assert_allclose(together, alone, rtol=1e-10, atol=1e-7)

@@ -10,6 +10,8 @@ from merging_core.joint_trajectory import (
     accept_trajectory,
     quintic_hermite,
 )
+from merging_core.trajectory_interpolation import quintic_hermite as piece_quintic
+from merging_core.trajectory_interpolation import sample_points
 
 JOINTS = ["positioner_1_x", "positioner_1_y", "positioner_1_z"]
 STROKE = (np.array([-0.15, -0.15, -0.1]), np.array([0.15, 0.15, 0.1]))
@@ -65,3 +67,24 @@ def test_bad_trajectories_are_rejected(kwargs, text):
     with pytest.raises(RejectedTrajectoryError, match=None) as error:
         accept(**kwargs)
     assert text in str(error.value)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(2, 12), st.integers(0, 2**32 - 1))
+def test_sampled_points_are_each_pieces_own_quintic_exactly(count, seed):
+    """sample_points (coefficients once per piece) gives bit for bit what quintic_hermite, the drivers'
+    interpolation, gives for each sample's piece."""
+    rng = np.random.default_rng(seed)
+    times = np.cumsum(rng.uniform(0.01, 0.1, count))
+    positions, velocities, accelerations = (rng.normal(size=(count, 3)) for _ in range(3))
+    at = np.sort(rng.uniform(times[0], times[-1], 50))
+    sampled = sample_points(times, positions, velocities, accelerations, at)
+    for k, t in enumerate(at):
+        piece = min(int(np.searchsorted(times, t, side="right")) - 1, count - 2)
+        own = piece_quintic(
+            positions[piece], velocities[piece], accelerations[piece],
+            positions[piece + 1], velocities[piece + 1], accelerations[piece + 1],
+            times[piece + 1] - times[piece], min(t - times[piece], times[piece + 1] - times[piece]),
+        )  # fmt: skip
+        for field, value in zip(sampled, own, strict=True):
+            np.testing.assert_array_equal(field[k], value)

@@ -210,15 +210,17 @@ def export_and_long_plans() -> None:
             creep_speed=creep,
             docking_axis=np.array([1.0, 0.0, 0.0]),
         )
-        tracemalloc.start()
         started = time.perf_counter()
         long_plan = plan_merge(model, spec)
         wall = time.perf_counter() - started
+        tracemalloc.start()  # a second run: tracing slows the first one's clock
+        plan_merge(model, spec)
         _, peak = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         print(
-            f"creep of {long_plan.plan.duration:.0f} s: planned and verified at 1 kHz in {wall:.2f} s, "
-            f"peak traced memory {peak / 1e6:.0f} MB ({long_plan.report.sample_count} samples)"
+            f"creep of {long_plan.plan.duration:.0f} s: planned and verified at 1 kHz in {wall:.2f} s "
+            f"(target < 10 s), peak traced memory {peak / 1e6:.0f} MB (< 200 MB; {long_plan.report.sample_count} "
+            "samples)"
         )
 
 
