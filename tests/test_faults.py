@@ -11,14 +11,14 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from merging_bringup.bag_reader import read_recording
-from merging_bringup.report import lost_messages, stop_metrics
+from merging_bringup.report import lost_messages, stop_axes, stop_metrics
 from merging_core.system_model import default_model_path, load_model
 from tests.bag_checks import assert_reference_within_limits, assert_strict_mcap, peak_internal_force
 
 pytestmark = pytest.mark.system
 
 STOPS = {
-    "stall:positioner_2_z@3s": "positioner_2_z: following error",
+    "stall:positioner_2_z@4s": "positioner_2_z: following error",
     # the lagging axis' following error, or the internal-force alarm on whichever axis sees the mismatch first
     "lag:positioner_3_x@2s": ("positioner_3_x: following error", "departs from the planned"),
     "kill:driver_positioner_2@3s": "heartbeat of positioner_2 missing",
@@ -75,6 +75,13 @@ def test_fault_ends_in_a_coordinated_stop_within_limits(tmp_path, fault):
         # from the ramp start: ~0.25 s from full speed within a_stop / j_stop, up to ~2 x that where the
         # trajectory itself accelerates (the conservative one-pass design)
         assert stop.standstill_after <= 0.6
+    if fault.startswith("stall"):
+        # the detecting driver's stop tracks the axis with the longest own stop: at rest within 1.05 x the shortest
+        # stop any one axis allows from its state at the ramp start (measured 1.001), every axis within a_stop and
+        # j_stop (assert_reference_within_limits below)
+        axes = stop_axes(recording, model)
+        ratio = max(axis.standstill for axis in axes) / max(axis.minimum_stop for axis in axes)
+        assert 1.0 - 1e-3 <= ratio <= 1.05, ratio
     if fault.startswith(("kill", "silence")):
         # the lost driver's (or the silent cell's) drives and the live ones stop on one ramp (measured 0 N)
         assert peak_internal_force(recording, stop) <= 1000.0

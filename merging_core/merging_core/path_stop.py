@@ -105,8 +105,8 @@ class StopRamp(ClockRamp):
         self.deceleration, self.jerk, self.trajectory_acceleration = deceleration, jerk, trajectory_acceleration
         super().__init__(start, start, velocity_stop((1.0, trajectory_acceleration), (deceleration, jerk)))
         self.rest_margin = 1.0 + 2.0 * trajectory_acceleration * float(self._phases.states[-1, 0])
-        grid = np.union1d(np.linspace(0.0, self.duration, DESIGN_SAMPLES + 1), self.phase_starts)
-        if self.rest_margin <= 0.0 or self._phases.evaluate(grid)[1].min() < -RESTING_SPEED:
+        moves_back = trajectory_acceleration != 0.0 and lowest_velocity(self._phases) < -RESTING_SPEED
+        if self.rest_margin <= 0.0 or moves_back:  # (c = 0: jerk -J, 0, +J never moves back)
             raise ValueError(
                 f"a stop ramp with trajectory acceleration {trajectory_acceleration} 1/s, deceleration "
                 f"{deceleration} 1/s and jerk {jerk} 1/s^2 ends after its trajectory comes to rest, or moves back"
@@ -143,6 +143,13 @@ class StopRamp(ClockRamp):
 def velocity_stop(state: tuple[float, float], limits: tuple[float, float]) -> JerkPhases:
     """The shortest jerk-limited stop from (velocity, acceleration) > 0 to rest within limits (|acceleration|,
     |jerk|), as phases of constant jerk from position 0 (ruckig's velocity interface)."""
+    velocity, acceleration = state
+    if acceleration == 0.0 and velocity > 0.0:  # the closed form: jerk -J, 0, +J (an authority's ramp, each step)
+        deceleration, jerk = limits
+        jerk_time = min(deceleration / jerk, math.sqrt(velocity / jerk))
+        constant_time = max(0.0, (velocity - jerk * jerk_time**2) / (jerk * jerk_time))
+        durations = np.array([jerk_time, constant_time, jerk_time])
+        return JerkPhases((0.0, velocity, 0.0), durations, np.array([-jerk, 0.0, jerk]))
     parameters = ruckig.InputParameter(1)
     parameters.control_interface = ruckig.ControlInterface.Velocity
     parameters.current_position, parameters.current_velocity = [0.0], [state[0]]
@@ -157,6 +164,16 @@ def velocity_stop(state: tuple[float, float], limits: tuple[float, float]) -> Je
     if profile.brake.duration > 0.0:
         durations, jerks = list(profile.brake.t) + durations, list(profile.brake.j) + jerks
     return JerkPhases((0.0, state[0], state[1]), np.array(durations), np.array(jerks))
+
+
+def lowest_velocity(phases: JerkPhases) -> float:
+    """The lowest velocity of phases: at a phase boundary, or inside a phase where its acceleration crosses 0."""
+    velocities, accelerations = phases.states[:-1, 1], phases.states[:-1, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        crossing = -accelerations / phases.jerks
+        inside = (crossing > 0.0) & (crossing < phases.durations)
+        turning = velocities - accelerations**2 / (2.0 * phases.jerks)
+    return float(min(phases.states[:, 1].min(), turning[inside].min(initial=math.inf)))
 
 
 def ruckig_ramp(t0: float, state: tuple[float, float, float], tau_end: float, limits: tuple[float, float]):

@@ -18,6 +18,7 @@ from merging_core.path_stop import (
     StopRamp,
     design_stop,
     join_ramp,
+    lowest_velocity,
     minimum_stop_time,
     ramp_peaks,
     ramp_start_ns,
@@ -285,3 +286,26 @@ def test_an_authority_that_ran_out_before_the_motion_start_is_renewed():
     late = StoppingClock()
     late.extend(StopRamp(10.3, 5.0, 100.0), 10.0, motion_start=10.0)
     assert not late.extend(StopRamp(10.6, 5.0, 100.0), 10.4, motion_start=10.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(1e-4, 2.0), st.floats(0.01, 20.0), st.floats(0.1, 500.0))
+def test_the_closed_form_stop_from_constant_speed_is_ruckigs(velocity, deceleration, jerk):
+    """velocity_stop from (v, 0): the closed form (jerk -J, 0, +J) takes ruckig's time and ends at rest."""
+    phases = velocity_stop((velocity, 0.0), (deceleration, jerk))
+    parameters = ruckig.InputParameter(1)
+    parameters.control_interface = ruckig.ControlInterface.Velocity
+    parameters.current_velocity, parameters.target_velocity = [velocity], [0.0]
+    parameters.max_velocity, parameters.max_acceleration, parameters.max_jerk = [velocity + 1.0], [deceleration], [jerk]
+    trajectory = ruckig.Trajectory(1)
+    ruckig.Ruckig(1).calculate(parameters, trajectory)
+    assert phases.duration == pytest.approx(trajectory.duration, rel=1e-9)
+    _, final_velocity, final_acceleration, _ = phases.evaluate(np.array([phases.duration]))
+    assert abs(final_velocity[0]) < 1e-12 * max(1.0, velocity) and abs(final_acceleration[0]) < 1e-9 * deceleration
+
+
+def test_a_ramp_whose_virtual_axis_would_move_back_is_refused():
+    """From (1, -7) a jerk of 20 cannot bring the deceleration back to 0 before the speed passes 0: no such ramp."""
+    assert lowest_velocity(velocity_stop((1.0, -7.0), (14.0, 20.0))) < -0.1
+    with pytest.raises(ValueError, match="moves back"):
+        StopRamp(10.0, 14.0, 20.0, -7.0)
