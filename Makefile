@@ -38,6 +38,7 @@ demo: setup
 
 bench: setup
 	$(ENV) python tests/benchmarks/bench_planner.py
+	$(ENV) python tests/benchmarks/bench_system.py
 
 clean:
 	rm -rf build install log .venv

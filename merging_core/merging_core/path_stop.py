@@ -37,7 +37,6 @@ DESIGN_MARGIN = 1e-3
 JOIN_SCALES = (1.0 / (1.0 - DESIGN_MARGIN)) * 1.02 ** np.arange(
     0, 240
 )  # a join's limits over the ramp's, tried in turn
-JOIN_CHECK_SAMPLES = 400  # samples of a join's clock rate checked for going backwards
 DESIGN_RATE = 1000.0  # Hz at which a candidate ramp is checked against every axis' e-stop limits
 DESIGN_PASSES = 4  # at most this many bounds and this many checks per design
 DESIGN_SAMPLES = 100  # at least this many samples per candidate ramp (a slow path stops within milliseconds)
@@ -157,13 +156,20 @@ def velocity_stop(state: tuple[float, float], limits: tuple[float, float]) -> Je
     parameters.target_velocity, parameters.target_acceleration = [0.0], [0.0]
     parameters.max_velocity = [abs(state[0]) + 1.0]
     parameters.max_acceleration, parameters.max_jerk = [limits[0]], [limits[1]]
+    return ruckig_phases(parameters)
+
+
+def ruckig_phases(parameters: ruckig.InputParameter) -> JerkPhases:
+    """The one-axis ruckig profile for parameters (its brake phases first, if any) as phases of constant jerk from
+    the current state, position relative to it."""
     trajectory = ruckig.Trajectory(1)
     ruckig.Ruckig(1).calculate(parameters, trajectory)
     profile = trajectory.profiles[0][0]
     durations, jerks = list(profile.t), list(profile.j)
     if profile.brake.duration > 0.0:
         durations, jerks = list(profile.brake.t) + durations, list(profile.brake.j) + jerks
-    return JerkPhases((0.0, state[0], state[1]), np.array(durations), np.array(jerks))
+    initial = (0.0, parameters.current_velocity[0], parameters.current_acceleration[0])
+    return JerkPhases(initial, np.array(durations), np.array(jerks))
 
 
 def lowest_velocity(phases: JerkPhases) -> float:
@@ -191,15 +197,8 @@ def ruckig_ramp(t0: float, state: tuple[float, float, float], tau_end: float, li
     )
     parameters.max_velocity = [max(kappa0, 1.0)]
     parameters.max_acceleration, parameters.max_jerk = [limits[0]], [limits[1]]
-    trajectory = ruckig.Trajectory(1)
-    ruckig.Ruckig(1).calculate(parameters, trajectory)
-    profile = trajectory.profiles[0][0]
-    durations, jerks = list(profile.t), list(profile.j)
-    if profile.brake.duration > 0.0:
-        durations, jerks = list(profile.brake.t) + durations, list(profile.brake.j) + jerks
-    phases = JerkPhases((0.0, kappa0, kappa_dot0), np.array(durations), np.array(jerks))
-    rate = phases.evaluate(np.linspace(0.0, phases.duration, JOIN_CHECK_SAMPLES))[1]
-    if rate.min() < -RESTING_SPEED:
+    phases = ruckig_phases(parameters)
+    if lowest_velocity(phases) < -RESTING_SPEED:
         raise ruckig.RuckigError("the standstill is reachable with these limits only by moving back along the path")
     return ClockRamp(t0, tau0, phases)
 

@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from datetime import datetime
@@ -14,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from std_srvs.srv import Trigger
 
 from merging_bringup.demo import MISALIGNMENT_DEG, MISALIGNMENT_MM, merge_request
 from merging_bringup.merge_client import MergeClient
@@ -21,6 +25,8 @@ from merging_bringup.processes import System
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_ros.conversions import seconds
+from merging_ros.topics import SERVICE_QOS
+from tests.benchmarks.trigger_peer import TRIGGER_PEER_SERVICE
 
 CALLS = 50
 LOOP_PERIOD = 0.01  # s, the drivers' default 100 Hz
@@ -53,17 +59,24 @@ def main() -> None:
     (root / "logs").mkdir()
     system = System(model, str(default_model_path()), initial, root, run, root / "logs")
     system.start()
+    peer_process = subprocess.Popen([sys.executable, str(Path(__file__).with_name("trigger_peer.py"))])
     client = MergeClient("merging_benchmark")
     try:
         client.wait_ready([p.name for p in model.positioners])
         request = merge_request("time_optimal", 0.005, 0.002)
         request.request.execute = False
-        latencies = []
-        for _ in range(CALLS):
+        trigger = client.node.create_client(Trigger, TRIGGER_PEER_SERVICE, qos_profile=SERVICE_QOS)
+        client.wait_until(trigger.service_is_ready, 30.0, "the Trigger peer")
+        latencies, trigger_latencies = [], []
+        for _ in range(CALLS):  # alternating: the peer's calls see the same machine, cell and moment
             started = time.perf_counter()
             plan = client.plan_merge(request)
             latencies.append(time.perf_counter() - started)
             assert plan.success, plan.message
+            started = time.perf_counter()
+            answer = trigger.call_async(Trigger.Request())
+            client.wait_until(answer.done, 30.0, "the Trigger answer")
+            trigger_latencies.append(time.perf_counter() - started)
         burst_started = time.perf_counter()
         futures = [client.plan_client.call_async(request) for _ in range(CALLS)]
         answered = []
@@ -80,6 +93,8 @@ def main() -> None:
             time.sleep(0.1)
     finally:
         client.close()
+        peer_process.send_signal(signal.SIGINT)
+        peer_process.wait(timeout=30)
         codes = system.stop()
 
     periods, first_motion, sequences, counts = {}, {}, {}, {}
@@ -107,7 +122,17 @@ def main() -> None:
     )
     print(f"{'figure':<46}{'measured':>14}{'target':>12}")
     print(f"{'PlanMerge round trip median (ms)':<46}{statistics.median(latencies) * 1e3:>14.1f}{'<= 50':>12}")
-    print(f"{'PlanMerge round trip p99 (ms)':<46}{np.percentile(latencies, 99) * 1e3:>14.1f}{'':>12}")
+    print(f"{'PlanMerge round trip p99 (ms)':<46}{np.percentile(latencies, 99) * 1e3:>14.1f}{'<= 100':>12}")
+    print(
+        f"{'  peer: bare Trigger round trip median (ms)':<46}{statistics.median(trigger_latencies) * 1e3:>14.1f}{'':>12}"
+    )
+    print(
+        f"{'  peer: bare Trigger round trip p99 (ms)':<46}{np.percentile(trigger_latencies, 99) * 1e3:>14.1f}{'':>12}"
+    )
+    print(
+        f"{'  PlanMerge / Trigger, medians':<46}"
+        f"{statistics.median(latencies) / statistics.median(trigger_latencies):>14.1f}{'':>12}"
+    )
     print(f"{'driver loop period jitter p99 (ms)':<46}{np.percentile(jitter, 99) * 1e3:>14.2f}{'<= 2':>12}")
     print(f"{'driver loop period jitter max (ms)':<46}{jitter.max() * 1e3:>14.2f}{'':>12}")
     print(f"{'  peer: bare FIFO sleep loop jitter p99 (ms)':<46}{np.percentile(peer, 99) * 1e3:>14.2f}{'':>12}")
