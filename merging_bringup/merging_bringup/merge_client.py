@@ -74,8 +74,7 @@ class MergeClient:
         future of its result once accepted; self.feedback holds the newest feedback meanwhile."""
         self.feedback = None
         accepted = self.send_goal(goal, lambda msg: setattr(self, "feedback", msg.feedback))
-        self.wait_until(accepted.done, timeout, f"acceptance of the {EXECUTE_MERGE_ACTION} goal")
-        handle = accepted.result()
+        handle = self.wait_for(accepted, timeout, f"acceptance of the {EXECUTE_MERGE_ACTION} goal")
         if not handle.accepted:
             raise RuntimeError(f"the planner rejected the {EXECUTE_MERGE_ACTION} goal")
         return handle, self.on_spin_thread(handle.get_result_async)
@@ -99,6 +98,15 @@ class MergeClient:
 
     def _on_forces(self, msg: BallJointForces) -> None:
         self.peak_internal_force = max(self.peak_internal_force, msg.peak_internal_force)
+
+    def wait_for(self, future: Future, timeout: float, what: str):
+        """future's result as soon as it is done: its done callback wakes the caller (no polling interval adds to a
+        round trip); TimeoutError naming what after timeout s."""
+        done = threading.Event()
+        future.add_done_callback(lambda _: done.set())
+        if not done.wait(timeout):
+            raise TimeoutError(f"timed out after {timeout:.0f} s waiting for {what}")
+        return future.result()
 
     def wait_until(self, predicate, timeout: float, what: str):
         if not poll_until(predicate, timeout, 0.05):
@@ -141,9 +149,7 @@ class MergeClient:
             self.wait_until(lambda: self.recorded(topics), timeout, "the recorder to subscribe to every topic")
 
     def plan_merge(self, request: PlanMerge.Request, timeout: float = 30.0) -> MergePlan:
-        future = self.plan_client.call_async(request)
-        self.wait_until(future.done, timeout, f"the {PLAN_MERGE_SERVICE} answer")
-        return future.result().plan
+        return self.wait_for(self.plan_client.call_async(request), timeout, f"the {PLAN_MERGE_SERVICE} answer").plan
 
     def now(self) -> float:
         return self.node.get_clock().now().nanoseconds * 1e-9

@@ -18,6 +18,7 @@ import numpy as np
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from std_srvs.srv import Trigger
+from trigger_peer import TRIGGER_PEER_SERVICE  # the sibling module: benchmarks run as scripts
 
 from merging_bringup.demo import MISALIGNMENT_DEG, MISALIGNMENT_MM, merge_request
 from merging_bringup.merge_client import MergeClient
@@ -26,7 +27,6 @@ from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_ros.conversions import seconds
 from merging_ros.topics import SERVICE_QOS
-from tests.benchmarks.trigger_peer import TRIGGER_PEER_SERVICE
 
 CALLS = 50
 LOOP_PERIOD = 0.01  # s, the drivers' default 100 Hz
@@ -74,8 +74,7 @@ def main() -> None:
             latencies.append(time.perf_counter() - started)
             assert plan.success, plan.message
             started = time.perf_counter()
-            answer = trigger.call_async(Trigger.Request())
-            client.wait_until(answer.done, 30.0, "the Trigger answer")
+            client.wait_for(trigger.call_async(Trigger.Request()), 30.0, "the Trigger answer")
             trigger_latencies.append(time.perf_counter() - started)
         burst_started = time.perf_counter()
         futures = [client.plan_client.call_async(request) for _ in range(CALLS)]
