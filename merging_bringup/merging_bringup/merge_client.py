@@ -74,7 +74,8 @@ class MergeClient:
         future of its result once accepted; self.feedback holds the newest feedback meanwhile."""
         self.feedback = None
         accepted = self.send_goal(goal, lambda msg: setattr(self, "feedback", msg.feedback))
-        handle = self.wait_for(accepted, timeout, f"acceptance of the {EXECUTE_MERGE_ACTION} goal")
+        self.wait_until(accepted.done, timeout, f"acceptance of the {EXECUTE_MERGE_ACTION} goal")
+        handle = accepted.result()
         if not handle.accepted:
             raise RuntimeError(f"the planner rejected the {EXECUTE_MERGE_ACTION} goal")
         return handle, self.on_spin_thread(handle.get_result_async)
@@ -101,7 +102,10 @@ class MergeClient:
 
     def wait_for(self, future: Future, timeout: float, what: str):
         """future's result as soon as it is done: its done callback wakes the caller (no polling interval adds to a
-        round trip); TimeoutError naming what after timeout s."""
+        round trip: the benchmarks time round trips with it); TimeoutError naming what after timeout s. The demo and
+        the tests keep wait_until's 50 ms polling: with this wait, 3 of 4 cia402 runs here saw a driver next to the
+        simulated cell miss its heartbeat during the table downloads (EMCY 0x8130), 0 of 5 with polling; the cause
+        is not found."""
         done = threading.Event()
         future.add_done_callback(lambda _: done.set())
         if not done.wait(timeout):
@@ -149,7 +153,9 @@ class MergeClient:
             self.wait_until(lambda: self.recorded(topics), timeout, "the recorder to subscribe to every topic")
 
     def plan_merge(self, request: PlanMerge.Request, timeout: float = 30.0) -> MergePlan:
-        return self.wait_for(self.plan_client.call_async(request), timeout, f"the {PLAN_MERGE_SERVICE} answer").plan
+        future = self.plan_client.call_async(request)
+        self.wait_until(future.done, timeout, f"the {PLAN_MERGE_SERVICE} answer")
+        return future.result().plan
 
     def now(self) -> float:
         return self.node.get_clock().now().nanoseconds * 1e-9

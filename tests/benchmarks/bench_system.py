@@ -70,7 +70,7 @@ def main() -> None:
         latencies, trigger_latencies = [], []
         for _ in range(CALLS):  # alternating: the peer's calls see the same machine, cell and moment
             started = time.perf_counter()
-            plan = client.plan_merge(request)
+            plan = client.wait_for(client.plan_client.call_async(request), 30.0, "the PlanMerge answer").plan
             latencies.append(time.perf_counter() - started)
             assert plan.success, plan.message
             started = time.perf_counter()
