@@ -104,7 +104,7 @@ class MergeClient:
         """future's result as soon as it is done: its done callback wakes the caller (no polling interval adds to a
         round trip: the benchmarks time round trips with it); TimeoutError naming what after timeout s. The demo and
         the tests keep wait_until's 50 ms polling: with this wait, 3 of 4 cia402 runs here saw a driver next to the
-        simulated cell miss its heartbeat during the table downloads (EMCY 0x8130), 0 of 5 with polling; the cause
+        simulated cell miss its heartbeat before the motion (EMCY 0x8130), 0 of 5 with polling; the cause
         is not found."""
         done = threading.Event()
         future.add_done_callback(lambda _: done.set())
