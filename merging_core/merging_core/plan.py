@@ -78,11 +78,14 @@ class Plan:
     def phase_duration(self, phase: str) -> float:
         return float(sum(segment.duration for segment in self.segments if segment.phase == phase))
 
-    def _segments_at(self, times: np.ndarray):
-        """(selection, segment, (s, s_dot, s_ddot, s_dddot), rotations, derivatives, direction) for every segment
-        holding some of times: what sample and axis_forces build on."""
+    def _segment_index(self, times: np.ndarray) -> np.ndarray:
+        """(n,) the segment holding each of times."""
         starts = np.array([segment.start_time for segment in self.segments])
-        index = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(self.segments) - 1)
+        return np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(self.segments) - 1)
+
+    def _segments_at(self, times: np.ndarray, index: np.ndarray):
+        """(selection, segment, (s, s_dot, s_ddot, s_dddot), rotations, derivatives, direction) for every segment
+        holding some of times (index: _segment_index of times): what sample and axis_forces build on."""
         for k, segment in enumerate(self.segments):
             mask = index == k
             if not mask.any():
@@ -111,12 +114,11 @@ class Plan:
     def sample(self, times: np.ndarray) -> PlanSamples:
         times = np.atleast_1d(np.asarray(times, dtype=float))
         n = len(times)
-        starts = np.array([segment.start_time for segment in self.segments])
-        index = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(self.segments) - 1)
+        index = self._segment_index(times)
         s_all, p_all, w_all = np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3))
         matrices = np.zeros((n, 3, 3))
         q, qd, qdd, qddd, force = (np.zeros((n, 12)) for _ in range(5))
-        for mask, segment, scaled, rotations, d, direction in self._segments_at(times):
+        for mask, segment, scaled, rotations, d, direction in self._segments_at(times, index):
             s, sd, sdd, sddd = scaled
             s_all[mask] = s
             p_all[mask] = segment.path.positions(s)
@@ -145,7 +147,7 @@ class Plan:
         """(n, 12) axis drive forces at times (s), N: sample(times).axis_force without the rest."""
         times = np.atleast_1d(np.asarray(times, dtype=float))
         force = np.zeros((len(times), 12))
-        for mask, segment, scaled, rotations, d, direction in self._segments_at(times):
+        for mask, segment, scaled, rotations, d, direction in self._segments_at(times, self._segment_index(times)):
             _, sd, sdd, _ = scaled
             axis_acceleration = d.first * sdd[:, None] + d.second * (sd**2)[:, None]
             force[mask] = self._forces(segment, scaled, rotations, direction, axis_acceleration)
