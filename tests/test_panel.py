@@ -3,6 +3,7 @@ with the panel started by the launcher and an operator token set: the live view,
 refused without the token, Preview then Execute to the target, Stop during a merge, and every command recorded in
 the bag with its origin. Screenshots of each state are kept in the test's folder (screenshots/)."""
 
+import os
 import re
 import time
 
@@ -68,7 +69,15 @@ def stop_cell(cell) -> None:
 
 @pytest.fixture(scope="module")
 def page(cell):
-    with sync_playwright() as playwright:
+    """The browser stands for the operator's own computer: it runs on every CPU this test was given (System.start
+    moved the test off the control CPU), below the cell's real-time priorities, instead of on the one CPU that the
+    planner, recorder, panel and two drivers share (~90 % busy with the cell at rest)."""
+    os.sched_setaffinity(0, cell.system.caller_cpus)  # the Playwright driver starts here, the browser from it
+    try:
+        playwright = sync_playwright().start()
+    finally:
+        os.sched_setaffinity(0, cell.system.other_cpus)
+    try:
         browser = playwright.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_FLAGS)
         view = browser.new_page(viewport={"width": 1400, "height": 1000})
         started = time.perf_counter()
@@ -78,6 +87,8 @@ def page(cell):
         view.screenshots.mkdir()
         yield view
         browser.close()
+    finally:
+        playwright.stop()
 
 
 def shot(page, name: str) -> None:

@@ -119,18 +119,6 @@ function showErrors(field, text) {
   if (field) $(`error-${field}`).textContent = text;
 }
 
-let plotly = null; // Plotly (4.8 MB) loads with the first preview, not with the page
-function loadPlotly() {
-  plotly ??= new Promise((resolve, reject) => {
-    const script = document.createElement("script");
-    script.src = "/static/plotly.min.js";
-    script.onload = () => resolve(window.Plotly);
-    script.onerror = () => reject(new Error("plotly.min.js did not load"));
-    document.head.appendChild(script);
-  });
-  return plotly;
-}
-
 async function renderPreview(summary) {
   $("preview-result").hidden = false;
   const phases = summary.phases.map((p) => `${p.name} ${p.duration.toFixed(3)} s`).join(", ");
@@ -163,7 +151,7 @@ async function renderPreview(summary) {
     xaxis2: { title: { text: "time s from the start" } },
     margin: { t: 20 },
   };
-  (await loadPlotly()).newPlot("plot", traces, layout, { displaylogo: false });
+  await Plotly.newPlot("plot", traces, layout, { displaylogo: false });
 }
 
 async function onPreview(event) {
