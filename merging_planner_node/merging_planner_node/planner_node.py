@@ -37,6 +37,7 @@ from merging_interfaces.msg import (
 from merging_interfaces.srv import PlanMerge
 from merging_ros.conversions import pose_from_msg, pose_to_msg, seconds, time_msg
 from merging_ros.diagnostics import OK, WARN, DiagnosticsReporter
+from merging_ros.listener import Listener
 from merging_ros.node_runner import DrainingMultiThreadedExecutor, GracefulNode, poll_until, run_node
 from merging_ros.parameters import NodeParameter, declare_parameters
 from merging_ros.topics import (
@@ -62,7 +63,7 @@ from .plan_messages import plan_to_msg, spec_from_request
 FEEDBACK_PERIOD = 0.1  # s
 DIAGNOSTICS_CHECK = 0.2  # s between looks at the planner's state (published at 1 Hz and on a change of level)
 CONNECT_WAIT = 5.0  # s a request waits for the part pose and the drivers (discovery after a start takes seconds)
-POLL_INTERVAL = 0.01  # s; the subscriptions' callbacks run on the executor's other threads
+POLL_INTERVAL = 0.01  # s; the subscriptions' callbacks run on the listener's thread
 RESULT_KEPT = 60.0  # s a finished goal's result stays fetchable (rclpy keeps each plan 900 s by default)
 EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 ESTIMATE_WAIT = 15.0  # s a measured merge waits at its start for a valid pose (the estimator starting up)
@@ -107,29 +108,21 @@ class PlannerNode(GracefulNode):
             for p in self.model.positioners
         ]
         self.event_publisher = self.create_publisher(PlanMergeEvent, PLAN_EVENTS_TOPIC, EVENT_QOS)
-        self.create_subscription(
-            PoseStamped, PART_POSE_TOPIC, self._on_part_pose, 10, callback_group=ReentrantCallbackGroup()
-        )
+        # what the cell reports, at its rates (joint_states 4 x 50 Hz, part pose and forces 100 Hz): on a listener
+        self.listener = Listener(f"{self.get_name()}_listener")
+        self.listener.subscribe(PoseStamped, PART_POSE_TOPIC, self._on_part_pose, 10)
         self.create_service(PlanMerge, PLAN_MERGE_SERVICE, self._on_plan_merge, qos_profile=SERVICE_QOS)
-        # Execution runs for the length of a merge: its own group, so that /plan_merge and the monitors keep working.
-        monitors = ReentrantCallbackGroup()
         self._joint_states = [None] * len(self.model.positioners)  # each driver's newest JointState
         for index, positioner in enumerate(self.model.positioners):
-            self.create_subscription(
-                JointState,
-                positioner_topic(positioner.name, JOINT_STATES_TOPIC),
-                self._joint_state_callback(index),
-                10,
-                callback_group=monitors,
-            )
+            topic = positioner_topic(positioner.name, JOINT_STATES_TOPIC)
+            self.listener.subscribe(JointState, topic, self._joint_state_callback(index), 10)
         self._estimate: PoseEstimate | None = None  # the pose estimator's newest (measured mode)
-        self.create_subscription(
-            PoseEstimate, POSE_ESTIMATE_TOPIC, self._on_estimate, STATE_QOS, callback_group=monitors
-        )
+        self.listener.subscribe(PoseEstimate, POSE_ESTIMATE_TOPIC, self._on_estimate, STATE_QOS)
         self.iteration_publisher = self.create_publisher(AlignmentIteration, ALIGNMENT_ITERATIONS_TOPIC, EVENT_QOS)
         self.stop_publisher = self.create_publisher(PathStop, PATH_STOP_TOPIC, 10)
-        self.create_subscription(PathStop, PATH_STOP_TOPIC, self._on_path_stop, 10, callback_group=monitors)
-        self.create_subscription(BallJointForces, BALL_JOINT_FORCES_TOPIC, self._on_forces, 10, callback_group=monitors)
+        self.listener.subscribe(PathStop, PATH_STOP_TOPIC, self._on_path_stop, 10)
+        self.listener.subscribe(BallJointForces, BALL_JOINT_FORCES_TOPIC, self._on_forces, 10)
+        self.listener.start()
         ActionServer(
             self,
             ExecuteMerge,
@@ -511,6 +504,10 @@ class PlannerNode(GracefulNode):
     def finished(self) -> bool:
         with self._in_flight_lock:
             return self._in_flight == 0
+
+    def destroy_node(self):
+        self.listener.close()
+        return super().destroy_node()
 
 
 def check_stroke_with_offset(model, verified, offset) -> None:

@@ -71,13 +71,13 @@ def run_node(make_node: Callable[[], Node], args=None, make_executor: Callable[[
         executor = make_executor()
         executor.add_node(node)
         while not process_signals.stop_requested.is_set():
-            _spin_once(executor, node)
+            spin_once(executor, node)
         if isinstance(node, GracefulNode):
             node.request_finish()
             deadline = time.monotonic() + FINISH_WAIT
             while not node.finished() and time.monotonic() < deadline:
-                _spin_once(executor, node)
-            _spin_once(executor, node)  # what the finished callbacks left to publish
+                spin_once(executor, node)
+            spin_once(executor, node)  # what the finished callbacks left to publish
     finally:
         if executor is not None:
             executor.shutdown()
@@ -87,7 +87,8 @@ def run_node(make_node: Callable[[], Node], args=None, make_executor: Callable[[
         process_signals.ignore_further()
 
 
-def _spin_once(executor: Executor, node: Node) -> None:
+def spin_once(executor: Executor, node: Node) -> None:
+    """One spin of executor, at most SPIN_TIMEOUT s; a message rclpy could not convert is logged and dropped."""
     try:
         executor.spin_once(timeout_sec=SPIN_TIMEOUT)
     except RuntimeError as error:
