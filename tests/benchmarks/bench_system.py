@@ -20,16 +20,17 @@ from mcap_ros2.decoder import DecoderFactory
 from std_srvs.srv import Trigger
 from trigger_peer import TRIGGER_PEER_SERVICE  # the sibling module: benchmarks run as scripts
 
+from merging_axis_driver.axis_driver_node import PARAMETERS as DRIVER_PARAMETERS
 from merging_bringup.demo import MISALIGNMENT_DEG, MISALIGNMENT_MM, merge_request
 from merging_bringup.merge_client import MergeClient
 from merging_bringup.processes import System
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_ros.conversions import seconds
-from merging_ros.topics import SERVICE_QOS
+from merging_ros.topics import PLAN_EVENTS_TOPIC, SERVICE_QOS
 
 CALLS = 50
-LOOP_PERIOD = 0.01  # s, the drivers' default 100 Hz
+LOOP_PERIOD = 1.0 / next(p.default for p in DRIVER_PARAMETERS if p.name == "loop_rate")  # s, the drivers' default
 
 
 def stamp(header) -> float:
@@ -63,6 +64,7 @@ def main() -> None:
     client = MergeClient("merging_benchmark")
     try:
         client.wait_ready([p.name for p in model.positioners])
+        steady = client.now()  # the drivers' loops are timed from here (their start-up is not a period)
         request = merge_request("time_optimal", 0.005, 0.002)
         request.request.execute = False
         trigger = client.node.create_client(Trigger, TRIGGER_PEER_SERVICE, qos_profile=SERVICE_QOS)
@@ -96,15 +98,17 @@ def main() -> None:
         peer_process.wait(timeout=30)
         codes = system.stop()
 
-    periods, first_motion, sequences, counts = {}, {}, {}, {}
+    periods, first_motion, sequences, counts, planning_times = {}, {}, {}, {}, []
     with next(system.bag_directory.glob("*.mcap")).open("rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, channel, _, msg in reader.iter_decoded_messages():
             topic = channel.topic
             counts[topic] = counts.get(topic, 0) + 1
-            if topic.endswith("/driver_status"):
+            if topic.endswith("/driver_status") and stamp(msg.header) >= steady:
                 periods.setdefault(topic, []).append(stamp(msg.header))
                 sequences.setdefault(topic, []).append(msg.sequence)
+            elif topic == "/" + PLAN_EVENTS_TOPIC and not msg.request.execute:
+                planning_times.append(msg.planning_time)
             elif topic == "/part/ball_joint_forces":
                 sequences.setdefault(topic, []).append(msg.sequence)
             elif (
@@ -122,6 +126,9 @@ def main() -> None:
     print(f"{'figure':<46}{'measured':>14}{'target':>12}")
     print(f"{'PlanMerge round trip median (ms)':<46}{statistics.median(latencies) * 1e3:>14.1f}{'<= 50':>12}")
     print(f"{'PlanMerge round trip p99 (ms)':<46}{np.percentile(latencies, 99) * 1e3:>14.1f}{'<= 100':>12}")
+    print(
+        f"{'  of which in the planner (planning_time) median':<46}{statistics.median(planning_times) * 1e3:>14.1f}{'':>12}"
+    )
     print(
         f"{'  peer: bare Trigger round trip median (ms)':<46}{statistics.median(trigger_latencies) * 1e3:>14.1f}{'':>12}"
     )
