@@ -7,6 +7,7 @@ from collections.abc import Iterator
 from typing import TextIO
 
 import numpy as np
+import orjson
 
 from .planner import VerifiedPlan
 
@@ -32,24 +33,29 @@ def sample_rows(verified: VerifiedPlan) -> Iterator[np.ndarray]:
         yield np.column_stack([samples.time, stacked.reshape(len(samples.time), -1)])
 
 
+def _numbers(rows: np.ndarray) -> str:
+    """rows (n, k) as one JSON array of arrays: orjson writes each double's shortest round-trip digits (those of
+    Python's repr; exponents as e-6, not e-06), in C, ~10 x faster than repr row by row."""
+    return orjson.dumps(rows, option=orjson.OPT_SERIALIZE_NUMPY).decode("ascii")
+
+
 def write_csv(verified: VerifiedPlan, stream: TextIO) -> None:
-    """The samples as CSV, every value as Python's shortest repr of its double (round-trips exactly)."""
+    """The samples as CSV, every value as the shortest digits that read back as its double exactly."""
     stream.write(",".join(sample_header(verified)) + "\n")
     for rows in sample_rows(verified):
-        stream.write("\n".join(",".join(map(repr, row)) for row in rows.tolist()) + "\n")
+        stream.write(_numbers(rows)[2:-2].replace("],[", "\n") + "\n")
 
 
 def write_json(verified: VerifiedPlan, stream: TextIO) -> None:
-    """The summary (summary_dict) and the samples as {"columns": header, "rows": [[t, ...], ...]}, row by row."""
+    """The summary (summary_dict) and the samples as {"columns": header, "rows": [[t, ...], ...]}, chunk by chunk."""
     document = summary_dict(verified)
     document["samples"] = {"columns": sample_header(verified), "rows": []}
     head, tail = json.dumps(document).rsplit("[]", 1)
     stream.write(head + "[")
     separator = ""
     for rows in sample_rows(verified):
-        for row in rows.tolist():
-            stream.write(separator + "[" + ",".join(map(repr, row)) + "]")
-            separator = ","
+        stream.write(separator + _numbers(rows)[1:-1])
+        separator = ","
     stream.write("]" + tail)
 
 

@@ -196,10 +196,13 @@ def export_and_long_plans() -> None:
 
     old_text, old_wall = timed(lambda: old_csv(verified), 3)
     new_text, new_wall = timed(new_csv, 3)
-    same = old_text == new_text
+    same = np.array_equal(*(np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1) for text in (old_text, new_text)))
+    _, sampling = timed(lambda: list(sample_rows(verified)), 3)
     print(
         f"CSV of the default plan ({len(new_text) / 1e6:.1f} MB): {new_wall * 1e3:.0f} ms against "
-        f"{old_wall * 1e3:.0f} ms for csv.writer (ratio {new_wall / old_wall:.3f}); identical text: {same}"
+        f"{old_wall * 1e3:.0f} ms for csv.writer (ratio {new_wall / old_wall:.3f}); both sample the plan in "
+        f"{sampling * 1e3:.0f} ms, the writing alone: ratio {(new_wall - sampling) / (old_wall - sampling):.3f}; "
+        f"the same doubles: {same}"
     )
     for hours in (0.1, 1.0):
         creep = 1e-5  # m/s
