@@ -17,7 +17,7 @@ from .dynamics import axis_forces
 from .geodesic_path import GeodesicPath
 from .pose import Pose
 from .system_model import SystemModel
-from .time_scaling import QuinticScaling, SCurveScaling
+from .time_scaling import QuinticScaling, SCurveScaling, WarpedScaling
 
 MIN_POINT_SPACING = 1e-3  # s
 
@@ -28,7 +28,7 @@ class PlanSegment:
 
     phase: str
     path: GeodesicPath
-    scaling: QuinticScaling | SCurveScaling
+    scaling: QuinticScaling | SCurveScaling | WarpedScaling
     start_time: float
 
     @property

@@ -25,7 +25,7 @@ from .shortest_scaling import (
     time_optimal_scaling,
 )
 from .system_model import SystemModel
-from .time_scaling import QuinticScaling, SCurveScaling
+from .time_scaling import QuinticScaling, SCurveScaling, WarpedScaling
 from .verification import POINT_PERIOD, VerificationReport, verify_plan
 
 __all__ = ["PROFILES", "MergeSpec", "VerifiedPlan", "plan_merge"]
@@ -61,7 +61,9 @@ def _check_stroke(model: SystemModel, path: GeodesicPath, phase: str, samples: i
             )
 
 
-def _alignment_scaling(model: SystemModel, path: GeodesicPath, spec: MergeSpec) -> QuinticScaling | SCurveScaling:
+def _alignment_scaling(
+    model: SystemModel, path: GeodesicPath, spec: MergeSpec
+) -> QuinticScaling | SCurveScaling | WarpedScaling:
     """The alignment's time scaling: the quintic, or for time_optimal the S-curve, unless a force limit bounds the
     S-curve and the quintic is shorter (the S-curve's constant bounds hold along the whole path; where a force
     limit binds at one end only, the quintic's can be less): time_optimal is never slower than the quintic."""
@@ -82,7 +84,7 @@ def _alignment_scaling(model: SystemModel, path: GeodesicPath, spec: MergeSpec) 
     duration = spec.duration if spec.duration > 0.0 else shortest
     if use_quintic:
         return QuinticScaling(duration)
-    return SCurveScaling(scaling.v_max, scaling.a_max, scaling.j_max, time_scale=duration / scaling.unscaled_duration)
+    return scaling.time_scaled(duration)
 
 
 def plan_merge(

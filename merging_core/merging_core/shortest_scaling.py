@@ -10,21 +10,25 @@ from typing import NamedTuple
 import numpy as np
 
 from .errors import ErrorCode, PlanningError
-from .force_terms import bound_between_neighbours, check_static_forces, force_terms
+from .force_terms import ForceTerms, bound_between_neighbours, check_static_forces, force_terms
 from .geodesic_path import GeodesicPath
+from .path_warp import velocity_warp, warped_derivative_bounds, warped_force_terms
 from .system_model import SystemModel
-from .time_scaling import QuinticScaling, SCurveScaling
+from .time_scaling import QuinticScaling, SCurveScaling, WarpedScaling
 
 QUINTIC_GRID = 4001  # tau samples for the closed-form quintic duration
 QUINTIC_MARGIN = 1e-6  # relative, covers the peaks between grid samples
 # relative: the S-curve keeps this far inside v, a and jerk limits, which covers the drivers' interpolation of the
 # trajectory points (its jerk departs from the plan's by ~1e-9 relative on a rotating path)
 S_CURVE_MARGIN = 1e-6
+# relative, for the S-curve on a warped parameter: the drivers' quintic interpolation follows the warp's spline
+# less closely (a jerk 1.2e-6 relative above the plan's was seen on a random cell; 1e-4 costs 1e-4 of the time)
+WARPED_MARGIN = 1e-4
 FORCE_GRID = 129  # path samples for the S-curve's force bounds (bounded between them: bound_between_neighbours)
 
 
 class ShortestSCurve(NamedTuple):
-    scaling: SCurveScaling
+    scaling: SCurveScaling | WarpedScaling
     force_bound: bool  # the force limits, not the axes' acceleration limits, bound s_ddot
 
 
@@ -32,12 +36,35 @@ def time_optimal_scaling(model: SystemModel, path: GeodesicPath, velocity_cap: f
     """The S-curve of s with the largest constant (s_dot, s_ddot, s_dddot) bounds that keep every axis within its
     v, a, jerk and force limits at every s (conservative in the curvature terms, which are ~1e-3 of the total). The
     force bound holds interval by interval: the static, acceleration and velocity terms of one interval together
-    (path-wide maxima of each, which sit at different s, made force-binding plans up to 5 x the quintic's time)."""
-    v, a, j = (model.axis_limit(name) * (1.0 - S_CURVE_MARGIN) for name in ("v_max", "a_max", "j_max"))
+    (path-wide maxima of each, which sit at different s, made force-binding plans up to 5 x the quintic's time).
+    Where the path's velocity limit varies (a rotation), the S-curve on the warped parameter of path_warp instead,
+    if it is shorter. velocity_cap bounds s_dot (the docking creep, a translation: never warped)."""
+    grid = np.linspace(0.0, 1.0, FORCE_GRID)
+    terms = force_terms(model, path, grid)
+    check_static_forces(model, terms.static, model.axis_limit("f_max"))
+    shortest = _bounded_s_curve(model, path.derivative_bounds(), terms, velocity_cap, S_CURVE_MARGIN)
+    warp = velocity_warp(model, path) if velocity_cap == math.inf else None
+    if warp is None:
+        return shortest
+    bounds, warped_terms = warped_derivative_bounds(path, warp), warped_force_terms(model, path, warp, grid)
+    try:
+        warped = _bounded_s_curve(model, bounds, warped_terms, math.inf, WARPED_MARGIN)
+    except PlanningError:  # its force samples, at other s, bound a static load up to a limit: the plain one stands
+        return shortest
+    if warped.scaling.duration < shortest.scaling.duration:
+        return ShortestSCurve(WarpedScaling(warped.scaling, warp), warped.force_bound)
+    return shortest
+
+
+def _bounded_s_curve(
+    model: SystemModel, derivative_bounds, terms: ForceTerms, velocity_cap: float, margin: float
+) -> ShortestSCurve:
+    """The S-curve of a parameter whose axis derivatives are bounded by derivative_bounds ((12,) bounds of the
+    first, second and third) and whose axis forces are terms (at FORCE_GRID samples, bounded between them), margin
+    (relative) inside the v, a and jerk limits."""
+    v, a, j = (model.axis_limit(name) * (1.0 - margin) for name in ("v_max", "a_max", "j_max"))
     f = model.axis_limit("f_max")
-    d1, d2, d3 = path.derivative_bounds()
-    terms = force_terms(model, path, np.linspace(0.0, 1.0, FORCE_GRID))
-    check_static_forces(model, terms.static, f)
+    d1, d2, d3 = derivative_bounds
     (static_low, static_high), (accel_low, accel_high), (velocity_low, velocity_high) = (
         bound_between_neighbours(x) for x in (terms.static, terms.accel, terms.velocity)
     )

@@ -1,4 +1,5 @@
-"""Rest-to-rest scalar time scalings s(t) from 0 to 1: the paper's quintic and a time-optimal jerk-limited S-curve.
+"""Rest-to-rest scalar time scalings s(t) from 0 to 1: the paper's quintic, a time-optimal jerk-limited S-curve, and
+an S-curve of a warped parameter (s = warp(sigma), the S-curve on sigma).
 
 evaluate(t) returns (s, s_dot, s_ddot, s_dddot) for t in [0, duration]; outside, the end state at rest.
 """
@@ -145,6 +146,10 @@ class SCurveScaling:
     def unscaled_duration(self) -> float:
         return self._phases.duration
 
+    def time_scaled(self, duration: float) -> SCurveScaling:
+        """The same profile slowed down uniformly to last duration s (>= this one's unscaled duration)."""
+        return SCurveScaling(self.v_max, self.a_max, self.j_max, time_scale=duration / self.unscaled_duration)
+
     @property
     def duration(self) -> float:
         return self.unscaled_duration * self.time_scale
@@ -162,3 +167,40 @@ class SCurveScaling:
         inside = (t >= 0.0) & (t < self.duration)
         s = np.where(t >= self.duration, 1.0, s)
         return s, sd / k * inside, sdd / k**2 * inside, jerk / k**3 * inside
+
+
+@dataclass(frozen=True)
+class WarpedScaling:
+    """s(t) = warp(sigma(t)): the S-curve moves sigma over [0, 1], warp (a BSpline, increasing, warp(0) = 0,
+    warp(1) = 1, continuous up to its 4th derivative) maps it to s. Derivatives by the chain rule; the jerk jumps
+    only where the S-curve's does."""
+
+    inner: SCurveScaling
+    warp: object
+
+    @property
+    def duration(self) -> float:
+        return self.inner.duration
+
+    @property
+    def unscaled_duration(self) -> float:
+        return self.inner.unscaled_duration
+
+    @property
+    def switch_times(self) -> np.ndarray:
+        return self.inner.switch_times
+
+    def time_scaled(self, duration: float) -> WarpedScaling:
+        return WarpedScaling(self.inner.time_scaled(duration), self.warp)
+
+    def evaluate(self, t: np.ndarray):
+        sigma, sd, sdd, sddd = self.inner.evaluate(t)
+        sigma = np.clip(sigma, 0.0, 1.0)
+        w1, w2, w3 = (self.warp(sigma, k) for k in (1, 2, 3))
+        s = np.where(sigma >= 1.0, 1.0, self.warp(sigma))
+        return (
+            s,
+            w1 * sd,
+            w2 * sd**2 + w1 * sdd,
+            w3 * sd**3 + 3.0 * w2 * sd * sdd + w1 * sddd,
+        )

@@ -80,7 +80,7 @@ def with_force_limits(model, limits):
 def test_force_limits_close_to_the_static_load_plan_verified_or_are_refused(merge, steps):
     """Force limits above the largest static load at the planner's force samples by `steps` times the largest
     change of that load between two samples: within one step, where the load between the samples may reach the
-    limit, the merge is refused as INFEASIBLE_LIMITS before anything moves; beyond, it is planned and passes the
+    limit (one step included), the merge is refused as INFEASIBLE_LIMITS before anything moves; beyond, it is planned and passes the
     1 kHz verification. Never a plan that fails verification, nor one that takes hours."""
     model, initial, target = merge
     static = force_terms(model, GeodesicPath(model, initial, target), np.linspace(0.0, 1.0, FORCE_GRID)).static
@@ -93,8 +93,8 @@ def test_force_limits_close_to_the_static_load_plan_verified_or_are_refused(merg
     try:
         verified = plan_merge(limited, MergeSpec(initial, target))
     except PlanningError as error:
-        assert steps < 1.0 and error.code == ErrorCode.INFEASIBLE_LIMITS, error.message
+        assert steps <= 1.0 and error.code == ErrorCode.INFEASIBLE_LIMITS, error.message
         assert "reaches its force limit" in error.message
         return
-    assert steps >= 1.0
+    assert steps > 1.0
     assert np.all(np.abs(verified.report.points.axis_force) <= limited.axis_limit("f_max"))
