@@ -82,25 +82,31 @@ def axis_forces(
     add a false internal force (I - W^+ W)(-L) whenever the slider masses differ."""
     matrices = np.reshape(rotation_matrices, (-1, 3, 3))
     if len(matrices) > 1 and np.array_equal(matrices, np.broadcast_to(matrices[0], matrices.shape)):
-        matrices = matrices[:1]  # one attitude (a translation): one W and one inertia for every sample
+        matrices = matrices[:1]  # one attitude (a translation): one inertia and rotation for every sample
     wrench = part_wrench(model, matrices, com_acceleration, angular_velocity, angular_acceleration, gravity)
     loads = slider_loads(model, axis_accelerations, gravity).reshape(-1, 12)
-    return min_norm_axis_forces(structure_matrix(model, matrices), wrench) + loads
+    return min_norm_axis_forces(model, matrices, wrench) + loads
 
 
-def min_norm_axis_forces(structure: np.ndarray, wrench: np.ndarray) -> np.ndarray:
-    """(n, 12) F = W^T (W W^T)^-1 P (eq. 11 with the right pseudo-inverse of the 6 x 12 W), for (n, 6, 12) or one
-    (1, 6, 12) W and (n, 6) P.
+def min_norm_axis_forces(model: SystemModel, rotation_matrices: np.ndarray, wrench: np.ndarray) -> np.ndarray:
+    """(n, 12) F = W^+ P (eq. 11 with the right pseudo-inverse W^+ = W^T (W W^T)^-1 of the 6 x 12 W), for (3, 3),
+    (1, 3, 3) or (n, 3, 3) attitudes and (n, 6) P.
 
-    Solves the 6 x 6 SPD system (W W^T) y = P by pivoted LU instead of forming an inverse; its condition number is
-    cond(W)^2, about 10 for a cell whose ball joints span a few metres.
+    Every arm is R r_i and [R r]x = R [r]x R^T, so W(R) = diag(R, R) W0 diag(R, R, R, R)^T with W0 = W(I), and
+    W(R)^+ = diag(R, R, R, R) W0^+ diag(R, R)^T: the wrench turned into the part frame, one constant (12, 6) W0^+
+    for every sample, the joint forces turned back. W0^+ solves the 6 x 6 SPD system W0 W0^T by pivoted LU instead
+    of forming an inverse; its condition number is cond(W)^2, about 10 for a cell whose ball joints span a few
+    metres.
     """
-    transposed = np.transpose(structure, (0, 2, 1))
-    if len(structure) == 1:  # one W for every wrench: W^+ once
-        pseudo_inverse = transposed[0] @ np.linalg.solve(structure[0] @ transposed[0], np.eye(6))
-        return np.atleast_2d(wrench) @ pseudo_inverse.T
-    y = np.linalg.solve(structure @ transposed, wrench[..., None])
-    return (transposed @ y)[..., 0]
+    w0 = structure_matrix(model, np.eye(3))[0]
+    pseudo_inverse = w0.T @ np.linalg.solve(w0 @ w0.T, np.eye(6))
+    matrices = np.reshape(rotation_matrices, (-1, 3, 3))
+    wrench = np.atleast_2d(wrench)
+    n = len(wrench)
+    # row vectors: x_part^T = x_world^T R, f_world^T = f_part^T R^T
+    part_frame = np.concatenate([wrench[:, None, :3] @ matrices, wrench[:, None, 3:] @ matrices], axis=2)[:, 0]
+    joint_forces = (part_frame @ pseudo_inverse.T).reshape(n, 4, 3)
+    return (joint_forces @ np.swapaxes(matrices, 1, 2)).reshape(n, 12)
 
 
 def null_space_basis(structure: np.ndarray) -> np.ndarray:

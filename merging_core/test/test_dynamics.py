@@ -37,8 +37,8 @@ def random_state(model, rv, a, w, alpha, scale):
 @settings(max_examples=60, deadline=None)
 @given(rotvec, vec, vec, vec, st.floats(0.5, 2.0))
 def test_min_norm_solution_solves_and_matches_svd_pseudo_inverse(model, rv, a, w, alpha, k):
-    _, structure, wrench = random_state(model, rv, a, w, alpha, k)
-    forces = min_norm_axis_forces(structure, wrench)
+    rotation, structure, wrench = random_state(model, rv, a, w, alpha, k)
+    forces = min_norm_axis_forces(model, rotation, wrench)
     assert np.abs(np.einsum("nij,nj->ni", structure, forces) - wrench).max() < 1e-8
     np.testing.assert_allclose(forces[0], np.linalg.pinv(structure[0]) @ wrench[0], atol=1e-7)
 
@@ -113,7 +113,7 @@ def test_bounded_distribution_respects_limits_and_wrench(model):
     structure = structure_matrix(model, rotation)[0]
     limits = model.axis_limit("f_max")
     unbounded = distribute_forces(structure, wrench, limits)
-    np.testing.assert_allclose(unbounded.axis_forces, min_norm_axis_forces(structure[None], wrench[None])[0], atol=1e-3)
+    np.testing.assert_allclose(unbounded.axis_forces, min_norm_axis_forces(model, rotation, wrench[None])[0], atol=1e-3)
     limits = limits.copy()
     limits[2] = 12000.0  # positioner_1_z may carry less than its min-norm share
     bounded = distribute_forces(structure, wrench, limits)

@@ -44,7 +44,7 @@ def static_preload(model: SystemModel, rotation: np.ndarray) -> np.ndarray:
     share W^+ P_part of its weight, N (no internal force)."""
     zero = np.zeros((1, 3))
     wrench = part_wrench(model, rotation, zero, zero, zero)
-    return min_norm_axis_forces(structure_matrix(model, rotation), wrench).reshape(4, 3)
+    return min_norm_axis_forces(model, rotation, wrench).reshape(4, 3)
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
