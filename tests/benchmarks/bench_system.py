@@ -69,6 +69,8 @@ def main() -> None:
         request.request.execute = False
         trigger = client.node.create_client(Trigger, TRIGGER_PEER_SERVICE, qos_profile=SERVICE_QOS)
         client.wait_until(trigger.service_is_ready, 30.0, "the Trigger peer")
+        # one untimed call first: the planner's first plan after its start pays one-time costs (751 ms measured)
+        client.wait_for(client.plan_client.call_async(request), 30.0, "the warm-up PlanMerge answer")
         latencies, trigger_latencies = [], []
         for _ in range(CALLS):  # alternating: the peer's calls see the same machine, cell and moment
             started = time.perf_counter()
