@@ -35,6 +35,7 @@ STATE_TIMEOUT = 1.0  # s for a drive to reach a power state it was commanded to
 CONNECT_RETRY = 0.5  # s between attempts to reach drives that do not answer yet
 SDO_TIMEOUT, SDO_RETRIES = 1.0, 3  # s per SDO response and retries (the emulated drives share a loaded core)
 BRING_UP_ATTEMPTS = 5
+ACKNOWLEDGED_WITHIN = 1e-9  # s: an acknowledged ramp start matches the one granted within this
 SENT_RAMPS_KEPT = 64  # grants remembered for matching the drives' acknowledgements (3.2 s of 50 ms steps)
 
 
@@ -348,13 +349,18 @@ class Cia402Master:
             return [
                 f"drive {node.id} ({name})"
                 for k, (node, name) in enumerate(zip(self.nodes, self.joint_names, strict=True))
-                if self.held.get(k) not in self.sent_ramps
+                if self._sent_ramp(self.held.get(k, math.nan)) is None
             ]
+
+    def _sent_ramp(self, held: float) -> StopRamp | None:
+        """The ramp granted whose start (s after the trajectory start) a drive acknowledged as held: within
+        ACKNOWLEDGED_WITHIN, since a drive computes it by its own arithmetic (start + offset - start is not always
+        offset in doubles: exact matching left 1 in 6 acknowledgements unmatched). Call with the lock held."""
+        return next((ramp for key, ramp in self.sent_ramps.items() if abs(key - held) <= ACKNOWLEDGED_WITHIN), None)
 
     def held_ramp(self) -> StopRamp | None:
         """The earliest authority ramp the three drives acknowledged holding (None before any)."""
         with self.lock:
-            held = [self.held.get(k, math.nan) for k in range(len(self.nodes))]
-            ramps = [self.sent_ramps.get(offset) for offset in held if not math.isnan(offset)]
+            ramps = [self._sent_ramp(self.held.get(k, math.nan)) for k in range(len(self.nodes))]
         ramps = [ramp for ramp in ramps if ramp is not None]
         return min(ramps, key=lambda ramp: ramp.standstill, default=None)

@@ -183,10 +183,6 @@ class WarpedScaling:
         return self.inner.duration
 
     @property
-    def unscaled_duration(self) -> float:
-        return self.inner.unscaled_duration
-
-    @property
     def switch_times(self) -> np.ndarray:
         return self.inner.switch_times
 
