@@ -137,6 +137,8 @@ class MergeClient:
 
     def wait_ready(self, positioners: list[str], timeout: float = 60.0, recording: bool = True) -> None:
         self.wait_until(lambda: self.plan_client.service_is_ready(), timeout, PLAN_MERGE_SERVICE)
+        # the action's endpoints are discovered apart from the service's: a goal sent before is lost unanswered
+        self.wait_until(lambda: self.execute_client.server_is_ready(), timeout, EXECUTE_MERGE_ACTION)
         self.wait_until(lambda: self.part_pose_msg is not None, timeout, PART_POSE_TOPIC)
         self.wait_until(lambda: self.drivers_connected(positioners), timeout, "the four axis drivers")
         if recording:
