@@ -3,6 +3,8 @@ products of inertia, unequal slider masses, non-identity nominal poses, and pose
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from hypothesis import assume
 from hypothesis import strategies as st
@@ -72,3 +74,14 @@ def merges(draw, angle: float = 0.01, stroke: float = 0.3):
     initial, target = draw(poses_near(model, angle=angle)), draw(poses_near(model, angle=angle))
     assume(np.linalg.norm(initial.position - target.position) > 1e-3)  # something to move
     return model, initial, target
+
+
+def with_force_limits(model: SystemModel, limits: np.ndarray) -> SystemModel:
+    """model with the 12 axis force limits (N) replaced."""
+    positioners = tuple(
+        dataclasses.replace(
+            p, axes=tuple(dataclasses.replace(a, f_max=float(limits[3 * i + k])) for k, a in enumerate(p.axes))
+        )
+        for i, p in enumerate(model.positioners)
+    )
+    return dataclasses.replace(model, positioners=positioners)

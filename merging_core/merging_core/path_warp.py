@@ -40,18 +40,23 @@ def velocity_warp(model: SystemModel, path: GeodesicPath) -> BSpline | None:
     return warp
 
 
-def warped_derivative_bounds(path: GeodesicPath, warp: BSpline) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(12,) bounds of |dq/dsigma|, |d2q/dsigma2|, |d3q/dsigma3| over sigma in [0, 1] (between BOUND_GRID samples)."""
-    sigma = np.linspace(0.0, 1.0, BOUND_GRID)
+def warped_axis_derivatives(
+    path: GeodesicPath, warp: BSpline, sigma: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(n, 12) dq/dsigma, d2q/dsigma2, d3q/dsigma3 at sigma (chain rule through s = warp(sigma))."""
     w1, w2, w3 = (warp(sigma, k)[:, None] for k in (1, 2, 3))
     d = path.axis_derivatives(warp(sigma))
-    derivatives = (
+    return (
         d.first * w1,
         d.second * w1**2 + d.first * w2,
         d.third * w1**3 + 3.0 * d.second * w1 * w2 + d.first * w3,
     )
+
+
+def warped_derivative_bounds(path: GeodesicPath, warp: BSpline) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(12,) bounds of |dq/dsigma|, |d2q/dsigma2|, |d3q/dsigma3| over sigma in [0, 1] (between BOUND_GRID samples)."""
     bounds = []
-    for values in derivatives:
+    for values in warped_axis_derivatives(path, warp, np.linspace(0.0, 1.0, BOUND_GRID)):
         low, high = bound_between_neighbours(values)
         bounds.append(np.maximum(np.abs(high), np.abs(low)).max(axis=0))
     return tuple(bounds)

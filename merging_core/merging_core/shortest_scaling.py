@@ -9,12 +9,13 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .envelope_scaling import acceleration_bounds, envelope_phases
 from .errors import ErrorCode, PlanningError
 from .force_terms import ForceTerms, bound_between_neighbours, check_static_forces, force_terms
 from .geodesic_path import GeodesicPath
-from .path_warp import velocity_warp, warped_derivative_bounds, warped_force_terms
+from .path_warp import LEAST_GAIN, velocity_warp, warped_axis_derivatives, warped_derivative_bounds, warped_force_terms
 from .system_model import SystemModel
-from .time_scaling import QuinticScaling, SCurveScaling, WarpedScaling
+from .time_scaling import JerkProfileScaling, QuinticScaling, SCurveScaling, WarpedScaling
 
 QUINTIC_GRID = 4001  # tau samples for the closed-form quintic duration
 QUINTIC_MARGIN = 1e-6  # relative, covers the peaks between grid samples
@@ -24,36 +25,79 @@ S_CURVE_MARGIN = 1e-6
 # relative, for the S-curve on a warped parameter: the drivers' quintic interpolation follows the warp's spline
 # less closely (a jerk 1.2e-6 relative above the plan's was seen on a random cell; 1e-4 costs 1e-4 of the time)
 WARPED_MARGIN = 1e-4
-FORCE_GRID = 129  # path samples for the S-curve's force bounds (bounded between them: bound_between_neighbours)
+# relative, inside the force limits for the envelope motion, which touches its force bounds: the rounding of that
+# equality (a relative margin of 1e-6 on a 30 kN limit took 10-20 % of a 0.2 N headroom)
+ENVELOPE_FORCE_MARGIN = 1e-9
+# path samples for the S-curve's force bounds (bounded between them: bound_between_neighbours) and the envelope's
+# acceleration bounds (linear between them, below a curvature margin)
+FORCE_GRID = 129
+HALVINGS = 200  # of the velocity bound, while it leaves no acceleration
 
 
 class ShortestSCurve(NamedTuple):
-    scaling: SCurveScaling | WarpedScaling
-    force_bound: bool  # the force limits, not the axes' acceleration limits, bound s_ddot
+    scaling: SCurveScaling | JerkProfileScaling | WarpedScaling
+    force_bound: bool  # a force limit, not an axis acceleration limit, bounds s_ddot (somewhere)
 
 
 def time_optimal_scaling(model: SystemModel, path: GeodesicPath, velocity_cap: float = math.inf) -> ShortestSCurve:
-    """The S-curve of s with the largest constant (s_dot, s_ddot, s_dddot) bounds that keep every axis within its
-    v, a, jerk and force limits at every s (conservative in the curvature terms, which are ~1e-3 of the total). The
-    force bound holds interval by interval: the static, acceleration and velocity terms of one interval together
-    (path-wide maxima of each, which sit at different s, made force-binding plans up to 5 x the quintic's time).
-    Where the path's velocity limit varies (a rotation), the S-curve on the warped parameter of path_warp instead,
-    if it is shorter. velocity_cap bounds s_dot (the docking creep, a translation: never warped)."""
+    """The shortest of: the S-curve of s with the largest constant (s_dot, s_ddot, s_dddot) bounds that keep every
+    axis within its v, a, jerk and force limits at every s (conservative in the curvature terms, which are ~1e-3 of
+    the total; the force bound interval by interval: the static, acceleration and velocity terms of one interval
+    together); the envelope motion of s (envelope_scaling: the acceleration each s allows, where a force limit or
+    an axis' |q'| makes it vary along the path); where the path's velocity limit varies (a rotation), both on the
+    warped parameter of path_warp. velocity_cap bounds s_dot (the docking creep, a translation: the S-curve)."""
     grid = np.linspace(0.0, 1.0, FORCE_GRID)
     terms = force_terms(model, path, grid)
     check_static_forces(model, terms.static, model.axis_limit("f_max"))
-    shortest = _bounded_s_curve(model, path.derivative_bounds(), terms, velocity_cap, S_CURVE_MARGIN)
-    warp = velocity_warp(model, path) if velocity_cap == math.inf else None
-    if warp is None:
-        return shortest
-    bounds, warped_terms = warped_derivative_bounds(path, warp), warped_force_terms(model, path, warp, grid)
-    try:
-        warped = _bounded_s_curve(model, bounds, warped_terms, math.inf, WARPED_MARGIN)
-    except PlanningError:  # its force samples, at other s, bound a static load up to a limit: the plain one stands
-        return shortest
-    if warped.scaling.duration < shortest.scaling.duration:
-        return ShortestSCurve(WarpedScaling(warped.scaling, warp), warped.force_bound)
-    return shortest
+    derivative_bounds = path.derivative_bounds()
+    plain = _bounded_s_curve(model, derivative_bounds, terms, velocity_cap, S_CURVE_MARGIN)
+    if velocity_cap < math.inf:
+        return plain
+    d = path.axis_derivatives(grid)
+    candidates = [plain, _envelope(model, (d.first, d.second), terms, derivative_bounds, plain, S_CURVE_MARGIN)]
+    warp = velocity_warp(model, path)
+    if warp is not None:
+        bounds, warped_terms = warped_derivative_bounds(path, warp), warped_force_terms(model, path, warp, grid)
+        try:
+            warped = _bounded_s_curve(model, bounds, warped_terms, math.inf, WARPED_MARGIN)
+        except PlanningError:  # its force samples, at other s, bound a static load up to a limit: the plain ones stand
+            warped = None
+        if warped is not None:
+            candidates.append(ShortestSCurve(WarpedScaling(warped.scaling, warp), warped.force_bound))
+            first, second, _ = warped_axis_derivatives(path, warp, grid)
+            envelope = _envelope(model, (first, second), warped_terms, bounds, warped, WARPED_MARGIN)
+            if envelope is not None:
+                candidates.append(ShortestSCurve(WarpedScaling(envelope.scaling, warp), envelope.force_bound))
+    return min((c for c in candidates if c is not None), key=lambda c: c.scaling.duration)
+
+
+def _envelope(
+    model: SystemModel, derivatives, terms: ForceTerms, derivative_bounds, s_curve: ShortestSCurve, margin: float
+) -> ShortestSCurve | None:
+    """The envelope motion of a parameter with axis derivatives (first, second) and force terms at the FORCE_GRID
+    samples, margin (relative) inside the v, a and jerk limits and ENVELOPE_FORCE_MARGIN inside the force limits, at the
+    velocity bound of its axes (halved while a cruise there would leave some sample no acceleration); None where
+    it cannot be built (envelope_phases) or can gain nothing on the S-curve: neither a bound nor the velocity more
+    than LEAST_GAIN above the S-curve's."""
+    limits = {name: model.axis_limit(name) * (1.0 - margin) for name in ("v_max", "a_max", "j_max")}
+    limits["f_max"] = model.axis_limit("f_max") * (1.0 - ENVELOPE_FORCE_MARGIN)
+    moving = derivative_bounds[0] > 0.0
+    velocity = float(np.min(limits["v_max"][moving] / derivative_bounds[0][moving]))
+    for _ in range(HALVINGS):
+        bounds = acceleration_bounds(limits, *derivatives, terms, derivative_bounds, velocity)
+        if bounds is not None:
+            break
+        velocity *= 0.5
+    else:
+        return None
+    scale = 1.0 + LEAST_GAIN
+    peak = max(bounds.up.max(), bounds.down.max())
+    if peak <= s_curve.scaling.a_max * scale and bounds.velocity <= s_curve.scaling.v_max * scale:
+        return None
+    phases = envelope_phases(bounds)
+    if phases is None:
+        return None
+    return ShortestSCurve(JerkProfileScaling(phases), bounds.force_bound)
 
 
 def _bounded_s_curve(
@@ -86,7 +130,7 @@ def _bounded_s_curve(
     sd = min(velocity_cap, float(np.min(v[moving] / d1[moving])))
     with np.errstate(divide="ignore"):
         sd = min(sd, float(np.min(np.sqrt(0.5 * a / d2))))
-    for _ in range(200):
+    for _ in range(HALVINGS):
         sdd_axes = (a - d2 * sd**2)[moving] / d1[moving]
         # at each interval of the path, both signs of s_ddot with the velocity term at its worst for s_dot <= sd
         room_up = f - static_high - np.maximum(velocity_high, 0.0) * sd**2

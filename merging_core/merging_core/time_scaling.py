@@ -6,6 +6,7 @@ evaluate(t) returns (s, s_dot, s_ddot, s_dddot) for t in [0, duration]; outside,
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -89,12 +90,42 @@ class JerkPhases:
         return x, v, a, jerk
 
 
+class _PhaseProfile:
+    """s(t) along phases (a JerkPhases from rest at s = 0 to rest at s = 1), slowed down uniformly by time_scale
+    >= 1 (t -> t / time_scale)."""
+
+    @property
+    def unscaled_duration(self) -> float:
+        return self.phases.duration
+
+    @property
+    def duration(self) -> float:
+        return self.unscaled_duration * self.time_scale
+
+    @property
+    def switch_times(self) -> np.ndarray:
+        """Interior instants (s) where the jerk jumps: the starts of the non-empty phases after the first."""
+        starts = self.phases.starts[1:-1][self.phases.durations[1:] > 0.0] * self.time_scale
+        return starts[(starts > 0.0) & (starts < self.duration)]
+
+    def time_scaled(self, duration: float):
+        """The same profile slowed down uniformly to last duration s (>= this one's unscaled duration)."""
+        return dataclasses.replace(self, time_scale=duration / self.unscaled_duration)
+
+    def evaluate(self, t: np.ndarray):
+        t = np.asarray(t, dtype=float)
+        k = self.time_scale
+        s, sd, sdd, jerk = self.phases.evaluate(t / k)
+        inside = (t >= 0.0) & (t < self.duration)
+        s = np.where(t >= self.duration, 1.0, s)
+        return s, sd / k * inside, sdd / k**2 * inside, jerk / k**3 * inside
+
+
 @dataclass(frozen=True)
-class SCurveScaling:
+class SCurveScaling(_PhaseProfile):
     """Time-optimal rest-to-rest motion of s over [0, 1] with |s_dot| <= v, |s_ddot| <= a, |s_dddot| <= j.
 
     Seven phases of constant jerk (+j, 0, -j, 0, -j, 0, +j); the closed form of the minimum time.
-    time_scale >= 1 slows the same profile down uniformly (t -> t / time_scale).
     """
 
     v_max: float
@@ -138,35 +169,17 @@ class SCurveScaling:
             ]
         )
         phases = JerkPhases((0.0, 0.0, 0.0), durations, np.array([j, 0.0, -j, 0.0, -j, 0.0, j]))
-        object.__setattr__(self, "_phases", phases)
+        object.__setattr__(self, "phases", phases)
         object.__setattr__(self, "peak_velocity", peak_velocity)
         object.__setattr__(self, "peak_acceleration", peak_acceleration)
 
-    @property
-    def unscaled_duration(self) -> float:
-        return self._phases.duration
 
-    def time_scaled(self, duration: float) -> SCurveScaling:
-        """The same profile slowed down uniformly to last duration s (>= this one's unscaled duration)."""
-        return SCurveScaling(self.v_max, self.a_max, self.j_max, time_scale=duration / self.unscaled_duration)
+@dataclass(frozen=True)
+class JerkProfileScaling(_PhaseProfile):
+    """Rest-to-rest motion of s over [0, 1] along any phases of constant jerk (envelope_scaling's)."""
 
-    @property
-    def duration(self) -> float:
-        return self.unscaled_duration * self.time_scale
-
-    @property
-    def switch_times(self) -> np.ndarray:
-        """Interior instants (s) where the jerk jumps: the starts of the non-empty phases after the first."""
-        starts = self._phases.starts[1:-1][self._phases.durations[1:] > 0.0] * self.time_scale
-        return starts[(starts > 0.0) & (starts < self.duration)]
-
-    def evaluate(self, t: np.ndarray):
-        t = np.asarray(t, dtype=float)
-        k = self.time_scale
-        s, sd, sdd, jerk = self._phases.evaluate(t / k)
-        inside = (t >= 0.0) & (t < self.duration)
-        s = np.where(t >= self.duration, 1.0, s)
-        return s, sd / k * inside, sdd / k**2 * inside, jerk / k**3 * inside
+    phases: JerkPhases
+    time_scale: float = 1.0
 
 
 @dataclass(frozen=True)

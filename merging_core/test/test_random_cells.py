@@ -1,7 +1,5 @@
 """Properties of planning on random cells (tests/cells.py): no symmetry of the shipped cell to hide a bug."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 import yaml
@@ -15,7 +13,7 @@ from merging_core.geodesic_path import GeodesicPath
 from merging_core.planner import MergeSpec, plan_merge
 from merging_core.shortest_scaling import FORCE_GRID
 from merging_core.system_model import ConfigError, model_from_dict
-from tests.cells import merges
+from tests.cells import merges, with_force_limits
 
 SETTINGS = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -62,17 +60,6 @@ def test_an_inertia_no_rigid_body_has_is_refused(config_path):
     data["part"]["inertia"] = [1000.0, 1000.0, 3000.0]
     with pytest.raises(ConfigError, match="triangle inequality"):
         model_from_dict(data)
-
-
-def with_force_limits(model, limits):
-    """model with the 12 axis force limits (N) replaced."""
-    positioners = tuple(
-        dataclasses.replace(
-            p, axes=tuple(dataclasses.replace(a, f_max=float(limits[3 * i + k])) for k, a in enumerate(p.axes))
-        )
-        for i, p in enumerate(model.positioners)
-    )
-    return dataclasses.replace(model, positioners=positioners)
 
 
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])

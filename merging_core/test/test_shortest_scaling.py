@@ -1,8 +1,6 @@
 """The time-optimal profile is never slower than the paper's quintic on the same path and limits: random cells
 (tests/cells.py), including ones whose z force limit sits just above the static load (force-binding)."""
 
-import dataclasses
-
 import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
@@ -11,7 +9,7 @@ from merging_core.dynamics import axis_forces
 from merging_core.errors import ErrorCode, PlanningError
 from merging_core.planner import MergeSpec, plan_merge
 from merging_core.pose import Pose
-from tests.cells import merges
+from tests.cells import merges, with_force_limits
 
 
 def static_loads(model, poses) -> np.ndarray:
@@ -19,16 +17,6 @@ def static_loads(model, poses) -> np.ndarray:
     rotations = np.array([pose.rotation.as_matrix() for pose in poses])
     zeros = np.zeros((len(poses), 3))
     return np.abs(axis_forces(model, rotations, zeros, zeros, zeros, np.zeros((len(poses), 12)))).max(axis=0)
-
-
-def with_force_limits(model, f_max: np.ndarray):
-    positioners = tuple(
-        dataclasses.replace(
-            p, axes=tuple(dataclasses.replace(a, f_max=float(f_max[3 * i + k])) for k, a in enumerate(p.axes))
-        )
-        for i, p in enumerate(model.positioners)
-    )
-    return dataclasses.replace(model, positioners=positioners)
 
 
 def duration(model, initial: Pose, target: Pose, profile: str) -> float:
