@@ -79,33 +79,50 @@ def axis_forces(
 ) -> np.ndarray:
     """(n, 12) axis drive forces F = W^+ P_part + L, N: the minimum-norm ball-joint forces for the part's wrench
     plus each slider's own weight and inertia on its own axis (eq. 8). Distributing L through W^+ instead would
-    add a false internal force (I - W^+ W)(-L) whenever the slider masses differ."""
+    add a false internal force (I - W^+ W)(-L) whenever the slider masses differ. The part's wrench is formed in
+    its own frame (part_wrench turned by R^T: omega_p = R^T omega, I_p alpha_p + omega_p x I_p omega_p), where its
+    inertia is the constant I_p."""
     matrices = np.reshape(rotation_matrices, (-1, 3, 3))
     if len(matrices) > 1 and np.array_equal(matrices, np.broadcast_to(matrices[0], matrices.shape)):
-        matrices = matrices[:1]  # one attitude (a translation): one inertia and rotation for every sample
-    wrench = part_wrench(model, matrices, com_acceleration, angular_velocity, angular_acceleration, gravity)
+        matrices = matrices[:1]  # one attitude (a translation): one rotation for every sample
+    force = model.part_mass * np.atleast_2d(com_acceleration)
+    if gravity:
+        force = force - model.part_mass * model.gravity
+    omega, alpha = (_to_part_frame(np.atleast_2d(x), matrices) for x in (angular_velocity, angular_acceleration))
+    inertia = model.part_inertia
+    moment = alpha @ inertia.T + np.cross(omega, omega @ inertia.T)
+    n = max(len(force), len(moment))
+    part_frame = np.concatenate(np.broadcast_arrays(_to_part_frame(force, matrices), moment), axis=1)
     loads = slider_loads(model, axis_accelerations, gravity).reshape(-1, 12)
-    return min_norm_axis_forces(model, matrices, wrench) + loads
+    return _joint_forces(model, matrices, part_frame.reshape(n, 6)) + loads
+
+
+def _to_part_frame(vectors: np.ndarray, matrices: np.ndarray) -> np.ndarray:
+    """(n, 3) R^T x for (n or 1, 3) world vectors x and (n or 1, 3, 3) attitudes (as row vectors: x^T R)."""
+    return (vectors[:, None, :] @ matrices)[:, 0]
 
 
 def min_norm_axis_forces(model: SystemModel, rotation_matrices: np.ndarray, wrench: np.ndarray) -> np.ndarray:
     """(n, 12) F = W^+ P (eq. 11 with the right pseudo-inverse W^+ = W^T (W W^T)^-1 of the 6 x 12 W), for (3, 3),
-    (1, 3, 3) or (n, 3, 3) attitudes and (n, 6) P.
+    (1, 3, 3) or (n, 3, 3) attitudes and (n, 6) P (world frame)."""
+    matrices = np.reshape(rotation_matrices, (-1, 3, 3))
+    wrench = np.atleast_2d(wrench)
+    part_frame = np.concatenate([_to_part_frame(wrench[:, :3], matrices), _to_part_frame(wrench[:, 3:], matrices)], 1)
+    return _joint_forces(model, matrices, part_frame)
+
+
+def _joint_forces(model: SystemModel, matrices: np.ndarray, part_frame_wrench: np.ndarray) -> np.ndarray:
+    """(n, 12) world W^+ P from P in the part frame ((n, 6)) at (n or 1, 3, 3) attitudes.
 
     Every arm is R r_i and [R r]x = R [r]x R^T, so W(R) = diag(R, R) W0 diag(R, R, R, R)^T with W0 = W(I), and
-    W(R)^+ = diag(R, R, R, R) W0^+ diag(R, R)^T: the wrench turned into the part frame, one constant (12, 6) W0^+
-    for every sample, the joint forces turned back. W0^+ solves the 6 x 6 SPD system W0 W0^T by pivoted LU instead
-    of forming an inverse; its condition number is cond(W)^2, about 10 for a cell whose ball joints span a few
-    metres.
+    W(R)^+ = diag(R, R, R, R) W0^+ diag(R, R)^T: the wrench in the part frame, one constant (12, 6) W0^+ for every
+    sample, the joint forces turned back. W0^+ solves the 6 x 6 SPD system W0 W0^T by pivoted LU instead of forming
+    an inverse; its condition number is cond(W)^2, about 10 for a cell whose ball joints span a few metres.
     """
     w0 = structure_matrix(model, np.eye(3))[0]
     pseudo_inverse = w0.T @ np.linalg.solve(w0 @ w0.T, np.eye(6))
-    matrices = np.reshape(rotation_matrices, (-1, 3, 3))
-    wrench = np.atleast_2d(wrench)
-    n = len(wrench)
-    # row vectors: x_part^T = x_world^T R, f_world^T = f_part^T R^T
-    part_frame = np.concatenate([wrench[:, None, :3] @ matrices, wrench[:, None, 3:] @ matrices], axis=2)[:, 0]
-    joint_forces = (part_frame @ pseudo_inverse.T).reshape(n, 4, 3)
+    n = len(part_frame_wrench)
+    joint_forces = (part_frame_wrench @ pseudo_inverse.T).reshape(n, 4, 3)
     return (joint_forces @ np.swapaxes(matrices, 1, 2)).reshape(n, 12)
 
 

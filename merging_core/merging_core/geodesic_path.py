@@ -40,8 +40,9 @@ class GeodesicPath:
         start_matrix = start.rotation.as_matrix()
         # Rodrigues: R(s) = R0 (I + sin(s angle) K + (1 - cos(s angle)) K^2) with K = [phi / angle]x.
         self._rodrigues = (start_matrix, start_matrix @ unit, start_matrix @ unit @ unit)
-        # Part-frame vectors [phi]x^k r_i whose world images are the k-th s-derivatives of R(s) r_i.
-        self._arm_derivatives = [model.ball_joints @ np.linalg.matrix_power(generator, k).T for k in (1, 2, 3)]
+        # Part-frame vectors [phi]x^k r_i (k = 0 to 3) whose world images are the k-th s-derivatives of R(s) r_i.
+        arm_derivatives = [model.ball_joints @ np.linalg.matrix_power(generator, k).T for k in (0, 1, 2, 3)]
+        self._arm_vectors = np.concatenate(arm_derivatives).T  # (3, 16): kinds 0-3 (position, s-derivatives) x joints
 
     def rotation_matrices(self, s: np.ndarray) -> np.ndarray:
         """(n, 3, 3) attitudes R(s)."""
@@ -69,15 +70,11 @@ class GeodesicPath:
             first = np.tile(self.translation, (n, 4))
             return AxisPathDerivatives(arms + offset, first, np.zeros((n, 12)), np.zeros((n, 12)))
         matrices = self.rotation_matrices(s) if matrices is None else matrices
-
-        def rotated(vectors: np.ndarray) -> np.ndarray:
-            return np.swapaxes(matrices @ vectors.T, 1, 2).reshape(n, 12)
-
-        position = rotated(self.model.ball_joints) + offset
-        first = rotated(self._arm_derivatives[0]) + np.tile(self.translation, 4)
-        return AxisPathDerivatives(
-            position, first, rotated(self._arm_derivatives[1]), rotated(self._arm_derivatives[2])
-        )
+        # the world images R(s) v of the arms and of their three s-derivative vectors, in one batched product laid
+        # out as (n, 4 kinds, 4 joints x 3): v^T R^T for the 16 part-frame vectors at each sample
+        images = (self._arm_vectors.T @ np.swapaxes(matrices, 1, 2)).reshape(n, 4, 12)
+        position, first, second, third = (images[:, kind] for kind in range(4))
+        return AxisPathDerivatives(position + offset, first + np.tile(self.translation, 4), second, third)
 
     def derivative_bounds(self, samples: int = 513) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(12,) upper bounds of |q'|, |q''|, |q'''| over all s in [0, 1] (grid maxima plus the Lipschitz gap)."""
