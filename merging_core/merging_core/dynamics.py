@@ -11,6 +11,8 @@ minimum-norm element and its null space are the same.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .kinematics import lever_arms
@@ -19,7 +21,11 @@ from .system_model import Positioner, SystemModel
 
 def structure_matrix(model: SystemModel, rotation_matrices: np.ndarray) -> np.ndarray:
     """(n, 6, 12) W for (3, 3) or (n, 3, 3) attitude matrices."""
-    arms = lever_arms(model, rotation_matrices)
+    return _structure(lever_arms(model, rotation_matrices))
+
+
+def _structure(arms: np.ndarray) -> np.ndarray:
+    """(n, 6, 12) W of (n, 4, 3) lever arms (m, world)."""
     n = arms.shape[0]
     matrix = np.zeros((n, 6, 12))
     x, y, z = arms[..., 0], arms[..., 1], arms[..., 2]
@@ -30,6 +36,16 @@ def structure_matrix(model: SystemModel, rotation_matrices: np.ndarray) -> np.nd
     matrix[:, 4, columns], matrix[:, 4, columns + 2] = z, -x
     matrix[:, 5, columns], matrix[:, 5, columns + 1] = -y, x
     return matrix
+
+
+@functools.lru_cache(maxsize=64)
+def _part_frame_pseudo_inverse(ball_joints: bytes) -> np.ndarray:
+    """(12, 6) W0^+ = W0^T (W0 W0^T)^-1 for the ball joints (4, 3) m in the part frame (float64 bytes): a cell's
+    constant, computed once."""
+    w0 = _structure(np.frombuffer(ball_joints).reshape(1, 4, 3))[0]
+    pseudo_inverse = w0.T @ np.linalg.solve(w0 @ w0.T, np.eye(6))
+    pseudo_inverse.setflags(write=False)  # shared by every caller
+    return pseudo_inverse
 
 
 def slider_load(positioner: Positioner, gravity: np.ndarray, axis_accelerations: np.ndarray) -> np.ndarray:
@@ -119,8 +135,7 @@ def _joint_forces(model: SystemModel, matrices: np.ndarray, part_frame_wrench: n
     sample, the joint forces turned back. W0^+ solves the 6 x 6 SPD system W0 W0^T by pivoted LU instead of forming
     an inverse; its condition number is cond(W)^2, about 10 for a cell whose ball joints span a few metres.
     """
-    w0 = structure_matrix(model, np.eye(3))[0]
-    pseudo_inverse = w0.T @ np.linalg.solve(w0 @ w0.T, np.eye(6))
+    pseudo_inverse = _part_frame_pseudo_inverse(np.ascontiguousarray(model.ball_joints, dtype=float).tobytes())
     n = len(part_frame_wrench)
     joint_forces = (part_frame_wrench @ pseudo_inverse.T).reshape(n, 4, 3)
     return (joint_forces @ np.swapaxes(matrices, 1, 2)).reshape(n, 12)
