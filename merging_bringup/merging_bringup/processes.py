@@ -23,9 +23,11 @@ DDS_TRANSPORT = ("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
 
 def cpu_partition() -> tuple[set[int], set[int]]:
     """(control CPUs, other CPUs): the simulated cell, which executes the motion, runs on the last CPU this process
-    may use, the planner, recorder and clients on the rest (all CPUs on a single-CPU machine); the drivers, at a
-    real-time priority below the cell's, alternate between the two (System), so that neither the cell nor the
-    recorder starves them. With all four drivers next to the cell, its bursts held them off for up to ~300 ms (late
+    may use, the recorder and clients on the rest (all CPUs on a single-CPU machine); the drivers, at a real-time
+    priority below the cell's, alternate between the two (System), so that neither the cell nor the recorder
+    starves them. The planner, at normal priority, may run on every CPU: the real-time threads preempt it, and it
+    answers a PlanMerge in the control CPU's idle time too (round trip with the cell running 52-74 ms median on
+    the other CPU alone, 48 ms on both; the drivers' loop jitter unchanged). With all four drivers next to the cell, its bursts held them off for up to ~300 ms (late
     stops, false stops); with the drivers at real-time priority on every CPU the recorder fell 4 s behind; at normal
     priority they joined stops late enough to brake at 2.2 x j_stop."""
     cpus = sorted(os.sched_getaffinity(0))
@@ -233,7 +235,7 @@ class System:
                 "planner",
                 ["planner_node", "--ros-args", *in_cell, *system_file],
                 self.log_dir,
-                other_cpus,
+                other_cpus | control_cpus,
                 "merging_planner_node",
             )
         )
