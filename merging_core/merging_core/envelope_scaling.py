@@ -3,12 +3,13 @@ along the path (a force limit just above a static load that changes with the pos
 with a rotation), where the S-curve's one path-wide bound would be the worst point's.
 
 Accelerate from rest at the largest acceleration each s allows (ramping up at the jerk limit where it is below),
-ramp the acceleration down at the jerk limit onto the peak velocity, cruise, and decelerate as the time reverse
-of the same construction run from s = 1 under the deceleration bounds; the peak velocity by bisection where the
-two meet. The bounds are per sample of a uniform grid, linear between samples: lowered by a curvature margin so
-that the line stays below the true bound between samples, and by a cone (slope jerk / velocity per unit s) so that
-a falling bound can be followed at the jerk limit. The motion is built piece by piece between grid samples, one
-constant jerk per piece (a JerkPhases), each piece checked against the line it must stay under.
+ramp the acceleration down onto the peak velocity (at the jerk limit, over SHORTEST_PHASE at least), cruise, and
+decelerate as the time reverse of the same construction run from s = 1 under the deceleration bounds; the peak
+velocity by bisection where the two meet. The bounds are per sample of a uniform grid, linear between samples:
+lowered by a curvature margin so that the line stays below the true bound between samples, and by a cone (slope
+jerk / velocity per unit s) so that a falling bound can be followed at the jerk limit. The motion is built in
+pieces of about PIECE s within the grid intervals, each a ramp and one constant jerk (phases of a JerkPhases), each
+phase checked exactly against the line it must stay under.
 """
 
 from __future__ import annotations
