@@ -71,17 +71,31 @@ def part_wrench(
     gravity: bool = True,
 ) -> np.ndarray:
     """(n, 6) P_part: force (N) and moment about the CoM (N m) the four ball joints must apply to the part, world
-    frame (Newton-Euler of the part alone; the sliders' loads never reach it)."""
-    com_acceleration = np.atleast_2d(com_acceleration)
-    omega = np.atleast_2d(angular_velocity)
-    alpha = np.atleast_2d(angular_acceleration)
+    frame (Newton-Euler of the part alone; the sliders' loads never reach it): part_frame_wrench turned by R."""
     matrices = np.reshape(rotation_matrices, (-1, 3, 3))
-    inertia = matrices @ model.part_inertia @ matrices.transpose(0, 2, 1)
-    force = model.part_mass * com_acceleration
+    part = part_frame_wrench(model, matrices, com_acceleration, angular_velocity, angular_acceleration, gravity)
+    return np.concatenate([(matrices @ part[:, k : k + 3, None])[..., 0] for k in (0, 3)], axis=1)
+
+
+def part_frame_wrench(
+    model: SystemModel,
+    rotation_matrices: np.ndarray,
+    com_acceleration: np.ndarray,
+    angular_velocity: np.ndarray,
+    angular_acceleration: np.ndarray,
+    gravity: bool = True,
+) -> np.ndarray:
+    """(n, 6) P_part in the part's own frame, from world (n or 1, 3) CoM acceleration (m/s^2), angular velocity
+    (rad/s) and acceleration (rad/s^2) at (n or 1, 3, 3) attitudes: R^T m (a - g) and I_p alpha_p + omega_p x I_p
+    omega_p with omega_p = R^T omega, where the inertia is the constant I_p."""
+    matrices = np.reshape(rotation_matrices, (-1, 3, 3))
+    force = model.part_mass * np.atleast_2d(com_acceleration)
     if gravity:
         force = force - model.part_mass * model.gravity
-    moment = (inertia @ alpha[..., None])[..., 0] + np.cross(omega, (inertia @ omega[..., None])[..., 0])
-    return np.concatenate([force, moment], axis=1)
+    omega, alpha = (_to_part_frame(np.atleast_2d(x), matrices) for x in (angular_velocity, angular_acceleration))
+    inertia = model.part_inertia
+    moment = alpha @ inertia.T + np.cross(omega, omega @ inertia.T)
+    return np.concatenate(np.broadcast_arrays(_to_part_frame(force, matrices), moment), axis=1)
 
 
 def axis_forces(
@@ -95,22 +109,13 @@ def axis_forces(
 ) -> np.ndarray:
     """(n, 12) axis drive forces F = W^+ P_part + L, N: the minimum-norm ball-joint forces for the part's wrench
     plus each slider's own weight and inertia on its own axis (eq. 8). Distributing L through W^+ instead would
-    add a false internal force (I - W^+ W)(-L) whenever the slider masses differ. The part's wrench is formed in
-    its own frame (part_wrench turned by R^T: omega_p = R^T omega, I_p alpha_p + omega_p x I_p omega_p), where its
-    inertia is the constant I_p."""
+    add a false internal force (I - W^+ W)(-L) whenever the slider masses differ."""
     matrices = np.reshape(rotation_matrices, (-1, 3, 3))
     if len(matrices) > 1 and np.array_equal(matrices, np.broadcast_to(matrices[0], matrices.shape)):
         matrices = matrices[:1]  # one attitude (a translation): one rotation for every sample
-    force = model.part_mass * np.atleast_2d(com_acceleration)
-    if gravity:
-        force = force - model.part_mass * model.gravity
-    omega, alpha = (_to_part_frame(np.atleast_2d(x), matrices) for x in (angular_velocity, angular_acceleration))
-    inertia = model.part_inertia
-    moment = alpha @ inertia.T + np.cross(omega, omega @ inertia.T)
-    n = max(len(force), len(moment))
-    part_frame = np.concatenate(np.broadcast_arrays(_to_part_frame(force, matrices), moment), axis=1)
+    part = part_frame_wrench(model, matrices, com_acceleration, angular_velocity, angular_acceleration, gravity)
     loads = slider_loads(model, axis_accelerations, gravity).reshape(-1, 12)
-    return _joint_forces(model, matrices, part_frame.reshape(n, 6)) + loads
+    return _joint_forces(model, matrices, part) + loads
 
 
 def _to_part_frame(vectors: np.ndarray, matrices: np.ndarray) -> np.ndarray:
