@@ -7,8 +7,14 @@ buffered-table position mode; here it runs against merging_sim's emulated drives
   mode (interpolated position, buffered table), PDO mapping (the shared authority RPDOs, TPDOs on SYNC and on
   change), NMT start, the power state machine to OPERATION ENABLED (a fault reset first).
 - load: the accepted trajectory as one table per drive (SDO download), before its start.
-- step, once per control step: the grant's RPDOs when it changed, SYNC when due, the master heartbeat when due;
-  it returns the drives' answers to the previous SYNC as a DriveReport stamped at that SYNC.
+- the master heartbeat: the interface's cyclic transmission from connect to close (python-can send_periodic: the
+  kernel's broadcast manager on SocketCAN, the bus host's server here), as real masters produce it, so that it
+  tells the drives whether their master's host and bus are alive, independently of this process's scheduling
+  (a driver held off inside a DDS publish, ~300-450 ms when a participant joins or leaves, made the drives raise
+  0x8130 under a 400 ms consumer time). That the control loop runs is what the movement authority proves: the
+  drives keep to the ramp they hold when it is no longer extended.
+- step, once per control step: the grant's RPDOs when it changed, SYNC when due; it returns the drives' answers to
+  the previous SYNC as a DriveReport stamped at that SYNC.
 - what the driver supervises: EMCY, the statusword's fault and following-error bits, each drive's heartbeat, and
   the authority each drive acknowledged (the ramp its drives keep to when they can no longer be reached).
 """
@@ -81,7 +87,7 @@ class Cia402Master:
         self.sync_ns: int | None = None
         self.latest_report: DriveReport | None = None
         self.reported_sync_ns: int | None = None  # the SYNC the latest report answers
-        self.heartbeat_due_ns = 0
+        self.heartbeat_task = None  # the master heartbeat's cyclic transmission, from connect to close
         self.ready_ns = 0  # when the drives were enabled
         self.ready = False
 
@@ -93,8 +99,13 @@ class Cia402Master:
             for number, layout in enumerate(profile.TPDOS, start=1):
                 node.tpdo[number].add_callback(self._answer_callback(k, number, [index for index, _ in layout]))
         self.network.connect(interface=interface, channel=channel)
+        self.heartbeat_task = self.network.send_periodic(
+            0x700 + self.config.master_node_id, bytes([profile.NMT_OPERATIONAL]), self.config.heartbeat_period
+        )
 
     def close(self) -> None:
+        if self.heartbeat_task is not None:
+            self.heartbeat_task.stop()
         self.network.disconnect()
 
     def _heartbeat_callback(self, k: int):
@@ -272,8 +283,8 @@ class Cia402Master:
         self.sent = key
 
     def step(self, grant: AuthorityGrant | None) -> DriveReport | None:
-        """One control step: the answers to the previous SYNC, then the grant (if any, and changed), SYNC and the
-        master heartbeat when due."""
+        """One control step: the answers to the previous SYNC, then the grant (if any, and changed) and SYNC when
+        due."""
         now_ns = self.now_ns()
         report = self._report()
         if grant is not None and self.ready:
@@ -281,9 +292,6 @@ class Cia402Master:
         if self.sync_ns is None or now_ns - self.sync_ns >= round(self.config.sync_period * 1e9) * 0.75:
             self.sync_ns = now_ns
             self.network.sync.transmit()
-        if now_ns >= self.heartbeat_due_ns:
-            self.network.send_message(0x700 + self.config.master_node_id, bytes([0x05]))  # operational
-            self.heartbeat_due_ns = now_ns + round(self.config.heartbeat_period * 1e9)
         return report
 
     def _report(self) -> DriveReport | None:

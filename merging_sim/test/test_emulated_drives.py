@@ -196,6 +196,21 @@ def test_drives_whose_heartbeat_stops_or_whose_bus_falls_silent_are_seen_so(emul
     assert all(drive.heartbeat_lost for drive in emulated.buses[3].drives)
 
 
+def test_the_master_heartbeat_goes_on_while_its_loop_is_held_off_and_ends_when_it_closes(emulated):
+    """The master heartbeat is the interface's cyclic transmission: a driver whose loop does not step for twice the
+    drives' consumer time (0.3 s here) leaves it going; closing the master ends it, and only its drives lose it."""
+    emulated.bring_up()
+    run_steps(emulated, [None] * 4, 0.3)
+    time.sleep(0.6)
+    assert not any(drive.heartbeat_lost for bus in emulated.buses for drive in bus.drives)
+    period = emulated.model.canopen.heartbeat_period
+    assert all(emulated.now() - bus.master_heard < 2 * period for bus in emulated.buses)
+    emulated.masters[0].close()
+    time.sleep(0.6)
+    assert all(drive.heartbeat_lost for drive in emulated.buses[0].drives)
+    assert not any(drive.heartbeat_lost for bus in emulated.buses[1:] for drive in bus.drives)
+
+
 def test_a_table_is_refused_unless_the_drive_is_enabled_in_the_table_mode(emulated):
     model = emulated.model
     verified = plan_merge(model, MergeSpec(Pose.identity(), Pose.from_xyz_angles(np.array([1e-3, 0, 0]), np.zeros(3))))
