@@ -15,17 +15,21 @@ the 300 ms heartbeat timeout, counted on the watcher's running time, is what a s
 automatically. Five fresh clones later in that session each failed 1-3 tests on drivers held off 240-330 ms
 (heartbeat timeouts, or PathStops heard that late and joined harshly); the timeout is now 400 ms and half the
 drivers run beside the recorder rather than next to the simulated cell.
+Many of those hold-offs were not load: with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST the nodes used Fast DDS's
+shared-memory transport (FASTDDS_BUILTIN_TRANSPORTS notwithstanding), whose port opening held every publish of a
+process for 300-450 ms when a participant joined or left; merging_ros.dds_environment now keeps DDS on UDP over
+127.0.0.1 (tests/test_graph_changes.py).
 """
 
 import os
 
 import pytest
 
-from merging_bringup.processes import DDS_TRANSPORT
+from merging_ros.dds_environment import dds_environment
 
 os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ.setdefault(*DDS_TRANSPORT)  # also for the nodes tests start themselves
+os.environ.update(dds_environment(os.environ))  # this host only, also for the nodes tests start themselves
 
 
 @pytest.fixture

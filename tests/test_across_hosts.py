@@ -18,19 +18,22 @@ from merging_bringup.processes import System
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.action import ExecuteMerge
+from merging_ros.dds_environment import dds_environment
 from tests.netns import Hosts, NetnsError
 
 pytestmark = pytest.mark.system
 
 ROOT = Path(__file__).resolve().parents[1]
 DISCOVERY_PORT = 11811
+ACROSS_HOSTS = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}  # the hosts' own interfaces, not the loopback profile
 
 
 def discovery_server_environment() -> dict[str, str]:
     """fast-discovery-server needs the wheels' shared libraries on its path."""
     venv = Path(sys.executable).parents[1]
     libraries = [str(venv / "lib"), *map(str, venv.glob("lib/python3*/site-packages/ros_fastrtps.libs"))]
-    return {**os.environ, "LD_LIBRARY_PATH": ":".join([*libraries, os.environ.get("LD_LIBRARY_PATH", "")])}
+    library_path = ":".join([*libraries, os.environ.get("LD_LIBRARY_PATH", "")])
+    return {**dds_environment({**os.environ, **ACROSS_HOSTS}), "LD_LIBRARY_PATH": library_path}
 
 
 def test_a_merge_across_hosts_reaches_the_target_and_every_process_exits_cleanly(tmp_path):
@@ -53,9 +56,9 @@ def test_a_merge_across_hosts_reaches_the_target_and_every_process_exits_cleanly
             stderr=subprocess.STDOUT,
         )
         environment = {
+            **ACROSS_HOSTS,
             "ROS_DISCOVERY_SERVER": f"{address}:{DISCOVERY_PORT}",
             "ROS_SUPER_CLIENT": "TRUE",  # every node sees the whole graph (the recorder discovers every topic)
-            "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET",
         }
         placement = {"recorder": "control", "cell_view": "control", "planner": "control", "part_sim": "cell"}
         placement.update({f"driver_{name}": name for name in positioners})
@@ -73,7 +76,7 @@ def test_a_merge_across_hosts_reaches_the_target_and_every_process_exits_cleanly
         system.start()
         operator = subprocess.run(
             hosts.command("control", [sys.executable, "-m", "tests.netns_client"]),
-            env={**os.environ, **environment},
+            env=dds_environment({**os.environ, **environment}),
             cwd=ROOT,
             capture_output=True,
             text=True,

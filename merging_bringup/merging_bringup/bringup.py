@@ -16,6 +16,7 @@ import numpy as np
 from merging_core.pose import parse_mm_zxz_deg
 from merging_core.system_model import default_model_path, load_model
 from merging_panel import DEFAULT_PORT as PANEL_PORT
+from merging_ros.dds_environment import dds_environment
 
 from .merge_client import MergeClient
 from .processes import System
@@ -30,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--panel-port", type=int, default=PANEL_PORT, help="its port on 127.0.0.1")
     parser.add_argument("--token-file", type=Path, help="the panel's operator token file (Execute and Stop need it)")
     args = parser.parse_args(argv)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.update(dds_environment(os.environ))
     model = load_model(args.config)
     initial = parse_mm_zxz_deg(args.part_pose, "--part-pose")
     run = datetime.utcnow().strftime("merge_%Y%m%d_%H%M%S")

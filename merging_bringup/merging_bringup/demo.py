@@ -27,6 +27,7 @@ from merging_interfaces.msg import MergeRequest
 from merging_interfaces.srv import PlanMerge
 from merging_panel import DEFAULT_PORT as PANEL_PORT
 from merging_ros.conversions import pose_to_msg, seconds
+from merging_ros.dds_environment import dds_environment
 from merging_sim.sim_faults import CANOPEN_FAULTS
 
 from .bag_recover import recover
@@ -190,7 +191,7 @@ def execute_measured(client: MergeClient, goal: ExecuteMerge.Goal, target: Pose,
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.update(dds_environment(os.environ))
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
     model = load_model(args.config)
     nominal = Pose(model.nominal_position, model.nominal_rotation)

@@ -11,14 +11,11 @@ from pathlib import Path
 
 from merging_core.pose import Pose
 from merging_core.system_model import SystemModel
+from merging_ros.dds_environment import dds_environment
 from merging_ros.process_signals import prepare_node_process
 from merging_sim.can_bus_host import LOOPBACK, remote_channel
 
 BACKENDS = ("sim", "cia402")
-# DDS over UDP on loopback only, no shared memory: a killed process leaves its shared-memory segments behind, and
-# the clean-up of them (Fast DDS's watchdog, in every process at once ~3 s after a kill) held drivers off; a cell
-# whose nodes run on separate hosts uses UDP anyway. An environment that sets it keeps its own choice.
-DDS_TRANSPORT = ("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
 
 
 def cpu_partition() -> tuple[set[int], set[int]]:
@@ -56,9 +53,7 @@ class NodeProcess:
             if cpus is not None:
                 os.sched_setaffinity(0, cpus)
 
-        environment = os.environ.copy()
-        environment.setdefault(*DDS_TRANSPORT)
-        environment.update(self.environment)
+        environment = dds_environment({**os.environ, **self.environment})
         self.process = subprocess.Popen(
             [*self.prefix, *self.command],
             stdout=self.log,

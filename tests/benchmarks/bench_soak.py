@@ -24,6 +24,7 @@ from merging_bringup.processes import System
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.action import ExecuteMerge
+from merging_ros.dds_environment import dds_environment
 
 
 def memory(system: System) -> dict[str, float]:
@@ -33,7 +34,7 @@ def memory(system: System) -> dict[str, float]:
 def main() -> None:
     merges = int(sys.argv[1]) if len(sys.argv) > 1 else 10
     backend = sys.argv[2] if len(sys.argv) > 2 else "sim"
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.update(dds_environment(os.environ))
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
     model = load_model(default_model_path())
     root = Path(tempfile.mkdtemp(prefix="merging_soak_"))

@@ -27,6 +27,7 @@ from merging_bringup.processes import System
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_ros.conversions import seconds
+from merging_ros.dds_environment import dds_environment
 from merging_ros.topics import PLAN_EVENTS_TOPIC, SERVICE_QOS
 
 CALLS = 50
@@ -51,7 +52,7 @@ def peer_loop_jitter(period: float = LOOP_PERIOD, count: int = 500) -> np.ndarra
 
 
 def main() -> None:
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.update(dds_environment(os.environ))
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
     model = load_model(default_model_path())
     initial = Pose.from_xyz_angles(np.array(MISALIGNMENT_MM) * 1e-3, np.radians(MISALIGNMENT_DEG))

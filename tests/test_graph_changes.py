@@ -1,0 +1,96 @@
+"""Participants joining and leaving the running cell (operator GUIs, tools, recorders come and go): a merge goes on,
+no driver comes near its peers' heartbeat timeout, and no node process uses Fast DDS's shared-memory transport.
+
+Before merging_ros.dds_environment kept DDS off shared memory, each join or leave held every driver's loop off for
+300-450 ms inside a publish (the discovery thread opening the newcomer's shared-memory port under the writer's
+lock), and a peer silent for the 400 ms heartbeat timeout stops the cell."""
+
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+from action_msgs.msg import GoalStatus
+
+from merging_bringup.bag_reader import read_recording
+from merging_bringup.demo import MISALIGNMENT_DEG, MISALIGNMENT_MM, merge_request
+from merging_bringup.merge_client import MergeClient
+from merging_bringup.processes import System
+from merging_core.pose import Pose
+from merging_core.system_model import default_model_path, load_model
+from merging_interfaces.action import ExecuteMerge
+
+VISITOR = """
+import sys, time
+import rclpy
+from sensor_msgs.msg import JointState
+from merging_interfaces.msg import DriveCommand
+from merging_ros.topics import STATE_QOS
+rclpy.init()
+node = rclpy.create_node(f"visitor_{sys.argv[1]}")
+for name in sys.argv[2:]:
+    node.create_subscription(DriveCommand, f"/{name}/drive/command", lambda msg: None, STATE_QOS)
+    node.create_subscription(JointState, f"/{name}/joint_states", lambda msg: None, STATE_QOS)
+end = time.monotonic() + 1.0
+while time.monotonic() < end:
+    rclpy.spin_once(node, timeout_sec=0.05)
+node.destroy_node()
+rclpy.shutdown()
+"""
+
+
+def shared_memory_threads(node) -> list[str]:
+    """The names of a node process's threads of Fast DDS's shared-memory transport (dds.shm.*)."""
+    tasks = Path(f"/proc/{node.process.pid}/task")
+    names = [(task / "comm").read_text().strip() for task in tasks.iterdir()]
+    return [name for name in names if name.startswith("dds.shm")]
+
+
+def test_participants_joining_and_leaving_during_a_merge_change_nothing(tmp_path):
+    model = load_model(default_model_path())
+    names = [p.name for p in model.positioners]
+    initial = Pose.from_xyz_angles(np.array(MISALIGNMENT_MM) * 1e-3, np.radians(MISALIGNMENT_DEG))
+    system = System(model, str(default_model_path()), initial, tmp_path, "graph_changes", tmp_path)
+    system.start()
+    client = MergeClient("graph_changes_test")
+    visits, done = [], threading.Event()
+
+    def visit() -> None:
+        while not done.is_set():
+            started = time.monotonic()
+            visitor = subprocess.run(
+                [sys.executable, "-c", VISITOR, str(len(visits)), *names], capture_output=True, text=True, timeout=60
+            )
+            assert visitor.returncode == 0, visitor.stderr
+            visits.append((started, time.monotonic()))
+
+    try:
+        client.wait_ready(names)
+        client.wait_until(lambda: client.execute_client.server_is_ready(), 30.0, "/execute_merge")
+        goal = ExecuteMerge.Goal(request=merge_request("time_optimal", 0.005, 0.002).request)
+        visitors = threading.Thread(target=visit, daemon=True)
+        visitors.start()
+        begin = time.monotonic()
+        _, result = client.start_merge(goal)
+        client.wait_until(result.done, 120.0, "the merge result")
+        end = time.monotonic()
+        done.set()
+        visitors.join(60.0)
+        shared_memory = {node.name: threads for node in system.nodes if (threads := shared_memory_threads(node))}
+        outcome = result.result()
+        assert outcome.status == GoalStatus.STATUS_SUCCEEDED
+        assert outcome.result.error_code == ExecuteMerge.Result.SUCCESSFUL, outcome.result.error_string
+        during = [v for v in visits if begin < v[0] and v[1] < end]
+        assert len(during) >= 3, (len(during), end - begin)  # each joined and left while the cell moved
+    finally:
+        done.set()
+        client.close()
+        codes = system.stop()
+    assert all(code == 0 for code in codes.values()), codes
+    assert not shared_memory, shared_memory
+    # the longest silence of its peers each driver saw while following: far from the heartbeat timeout (measured
+    # 0.03-0.05 s; 0.34 s in one run of three before, on every join and leave)
+    silences = {name: max(values) for name, values in read_recording(system.bag_directory).following_silence.items()}
+    assert sorted(silences) == names and max(silences.values()) < 0.5 * model.supervision.heartbeat_timeout, silences
