@@ -5,13 +5,7 @@ import sys
 
 import pytest
 
-from merging_ros.dds_environment import (
-    DISCOVERY_RANGE,
-    LOOPBACK_PROFILE,
-    PROFILES_FILE,
-    dds_environment,
-    shell_commands,
-)
+from merging_ros.dds_environment import DISCOVERY_RANGE, LOOPBACK_PROFILE, PROFILES_FILE, dds_environment
 
 HOST_ONLY = {PROFILES_FILE: str(LOOPBACK_PROFILE), DISCOVERY_RANGE: "SYSTEM_DEFAULT"}
 
@@ -45,19 +39,6 @@ def test_the_system_default_without_the_loopback_profile_is_kept_and_so_is_a_tra
         "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4",
     }
     assert dds_environment({"FASTDDS_BUILTIN_TRANSPORTS": "SHM"})["FASTDDS_BUILTIN_TRANSPORTS"] == "SHM"
-
-
-def test_the_shell_commands_turn_an_environment_into_the_project_s():
-    """What env.sh evaluates: run in bash over an environment, the commands leave exactly dds_environment's."""
-    start = {"PATH": os.environ["PATH"], DISCOVERY_RANGE: "LOCALHOST", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
-    script = f"{shell_commands(start)}\nenv -0"
-    result = subprocess.run(["bash", "--norc", "-c", script], env=start, capture_output=True, text=True, check=True)
-    after = dict(line.split("=", 1) for line in result.stdout.split("\0") if "=" in line)
-    assert {key: after.get(key) for key in (DISCOVERY_RANGE, PROFILES_FILE)} == {
-        key: dds_environment(start)[key] for key in (DISCOVERY_RANGE, PROFILES_FILE)
-    }
-    across = {**dds_environment(start), "ROS_DISCOVERY_SERVER": "10.0.0.1:11811"}
-    assert f"unset {PROFILES_FILE}" in shell_commands(across).splitlines()
 
 
 PROBE = """

@@ -1,9 +1,6 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!-- DDS on this host only (merging_ros.dds_environment): UDP on 127.0.0.1, no shared memory, no multicast;
-     discovery by unicast to 127.0.0.1, to the ports of participant ids 0-63 of the domain. A service answers a
-     request whose client's response reader it has not matched yet within 2 s, not rmw_fastrtps's default 100 ms
-     (profile "service", rmw_fastrtps#704): a client may send as soon as it has matched the server, before the
-     server has matched it (an ExecuteMerge goal accepted but its answer dropped, seen once). -->
+     discovery by unicast to 127.0.0.1, to the ports of participant ids 0-63 of the domain. -->
 <dds xmlns="http://www.eprosima.com">
   <profiles>
     <transport_descriptors>
@@ -28,12 +25,5 @@
         </builtin>
       </rtps>
     </participant>
-    <data_writer profile_name="service">
-      <qos>
-        <reliability>
-          <max_blocking_time><sec>2</sec></max_blocking_time>
-        </reliability>
-      </qos>
-    </data_writer>
   </profiles>
 </dds>
