@@ -10,3 +10,11 @@ colcon --log-base log build --symlink-install \
   --base-paths tf2_msgs merging_interfaces merging_core merging_ros merging_planner_node merging_axis_driver merging_sim merging_bringup merging_panel merging_metrology \
   --event-handlers console_cohesion- summary+ \
   --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$root/.venv/bin/python"
+# The simulated part's compiled integration (numba) is compiled here once and cached beside its source, not in
+# the first simulation a test or the demo starts (~10 s on a slow machine)
+(
+  set +u
+  # shellcheck disable=SC1091
+  source install/setup.bash
+  python -c "import merging_sim.part_dynamics"
+)

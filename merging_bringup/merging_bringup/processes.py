@@ -20,13 +20,16 @@ BACKENDS = ("sim", "cia402")
 
 def cpu_partition() -> tuple[set[int], set[int]]:
     """(control CPUs, other CPUs): the simulated cell, which executes the motion, runs on the last CPU this process
-    may use, the recorder and clients on the rest (all CPUs on a single-CPU machine); the drivers, at a real-time
-    priority below the cell's, alternate between the two (System), so that neither the cell nor the recorder
-    starves them. The planner, at normal priority, may run on every CPU: the real-time threads preempt it, and it
-    answers a PlanMerge in the control CPU's idle time too (round trip with the cell running 52-74 ms median on
-    the other CPU alone, 48 ms on both; the drivers' loop jitter unchanged). With all four drivers next to the cell, its bursts held them off for up to ~300 ms (late
-    stops, false stops); with the drivers at real-time priority on every CPU the recorder fell 4 s behind; at normal
-    priority they joined stops late enough to brake at 2.2 x j_stop."""
+    may use, the recorder and clients on the rest (all CPUs on a single-CPU machine); the drivers alternate between
+    the two (System) at a real-time priority above the cell's: a driver's step is bounded and its lateness is a
+    fault its peers stop on within ~150 ms, while the cell catches a delay up in simulated time (its drives keep
+    their authority through the gap). With the cell above them, and at 47 % of a core before its integration was
+    compiled, a real-time load taking 40 % of the cell's CPU (a slower machine) silenced the drivers beside it (false
+    stops, as in CI), which the sim backend's merge passed with the drivers above; the cell now takes 28 % and the
+    merge passes with 65 % of that CPU taken (cia402: 50 %).
+    The planner, at normal priority, may run on every CPU: the real-time threads preempt it, and it answers a
+    PlanMerge in the control CPU's idle time too. With all four drivers next to the cell, its bursts held them off
+    for up to ~300 ms; at normal priority the drivers joined stops late enough to brake at 2.2 x j_stop."""
     cpus = sorted(os.sched_getaffinity(0))
     control = {cpus[-1]}
     return control, set(cpus[:-1]) or control
@@ -197,7 +200,7 @@ class System:
         self.nodes.append(
             NodeProcess(
                 "part_sim",
-                ["part_sim_node", "--ros-args", *in_cell, *system_file, *sim, "-p", "realtime_priority:=40"],
+                ["part_sim_node", "--ros-args", *in_cell, *system_file, *sim, "-p", "realtime_priority:=25"],
                 self.log_dir,
                 control_cpus,
                 "merging_sim",

@@ -9,11 +9,12 @@ before the first point, from the state held when the trajectory arrived.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from .trajectory_interpolation import QuinticSpline
 from .trajectory_interpolation import quintic_hermite as interpolate
-from .trajectory_interpolation import sample_points
 
 VELOCITY_EPSILON = 1e-12  # m/s, "zero" final velocity
 
@@ -72,7 +73,12 @@ class JointTrajectory:
     def kinematics(self, clock: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(position, velocity, acceleration, jerk), each (n, 3), at trajectory clock values clock (n,) s; held
         at the first point before the start and at the last after the end."""
-        return sample_points(self.times, self.positions, self.velocities, self.accelerations, clock - self.start_time)
+        return self.spline.sample(clock - self.start_time)
+
+    @cached_property
+    def spline(self) -> QuinticSpline:
+        """The points' quintic pieces (coefficients computed once: a drive samples its trajectory every cycle)."""
+        return QuinticSpline(self.times, self.positions, self.velocities, self.accelerations)
 
     def planned_effort(self, now: float) -> np.ndarray | None:
         """(3,) planned axis forces at now (N), or None when the trajectory carries none."""

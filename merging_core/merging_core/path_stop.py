@@ -85,6 +85,8 @@ class ClockRamp:
     def clock(self, t):
         """(tau, kappa, kappa_dot, kappa_ddot) at t (scalar or array, s)."""
         t = np.asarray(t, dtype=float)
+        if t.size and t.max() < self.start:  # all before the ramp: the plain clock (what the general case gives)
+            return t.copy(), np.ones_like(t), np.zeros_like(t), np.zeros_like(t)
         advance, rate, rate_change, rate_jerk = self._advance(t - self.start)
         before = t < self.start
         tau = np.where(before, t, self.tau0 + advance)

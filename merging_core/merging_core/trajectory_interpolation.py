@@ -37,27 +37,47 @@ def quintic_hermite(p0, v0, a0, p1, v1, a1, duration, t) -> tuple[np.ndarray, np
     return evaluate_quintic(p0, v0, a0, *quintic_coefficients(p0, v0, a0, p1, v1, a1, h), t)
 
 
+class QuinticSpline:
+    """Points at times (n,) s with states (n, k) and the quintic coefficients of their n - 1 pieces, computed once:
+    piece k covers [times[k], times[k+1]) and the last point holds (at rest) after the end."""
+
+    def __init__(self, times: np.ndarray, positions: np.ndarray, velocities: np.ndarray, accelerations: np.ndarray):
+        self.times, self.positions, self.velocities, self.accelerations = times, positions, velocities, accelerations
+        self.durations = times[1:] - times[:-1]
+        self.coefficients = quintic_coefficients(
+            positions[:-1],
+            velocities[:-1],
+            accelerations[:-1],
+            positions[1:],
+            velocities[1:],
+            accelerations[1:],
+            self.durations[:, None],
+        )
+
+    def sample(self, at: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(position, velocity, acceleration, jerk), each (m, k), at times at (m,) s."""
+        at = np.asarray(at, dtype=float)
+        times = self.times
+        piece = np.clip(np.searchsorted(times, at, side="right") - 1, 0, len(times) - 2)
+        t = np.minimum(np.clip(at - times[piece], 0.0, None), self.durations[piece])[:, None]
+        result = evaluate_quintic(
+            self.positions[piece],
+            self.velocities[piece],
+            self.accelerations[piece],
+            *(c[piece] for c in self.coefficients),
+            t,
+        )
+        after = at >= times[-1]
+        if after.any():
+            position, velocity, acceleration, jerk = result
+            position[after] = self.positions[-1]
+            velocity[after] = acceleration[after] = jerk[after] = 0.0
+        return result
+
+
 def sample_points(
     times: np.ndarray, positions: np.ndarray, velocities: np.ndarray, accelerations: np.ndarray, at: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(position, velocity, acceleration, jerk), each (m, k), at times at (m,) s of points at times (n,) s with
-    states (n, k); piece k covers [times[k], times[k+1]) and the last point holds (at rest) after the end."""
-    at = np.asarray(at, dtype=float)
-    piece = np.clip(np.searchsorted(times, at, side="right") - 1, 0, len(times) - 2)
-    # the coefficients of the pieces the samples fall in, once per piece (a piece holds many samples)
-    first, last = int(piece.min(initial=0)), int(piece.max(initial=0)) + 1
-    ends = slice(first + 1, last + 1)
-    durations = times[ends] - times[first:last]
-    p0, v0, a0 = positions[first:last], velocities[first:last], accelerations[first:last]
-    coefficients = quintic_coefficients(
-        p0, v0, a0, positions[ends], velocities[ends], accelerations[ends], durations[:, None]
-    )
-    local = piece - first
-    t = np.minimum(np.clip(at - times[piece], 0.0, None), durations[local])[:, None]
-    result = evaluate_quintic(p0[local], v0[local], a0[local], *(c[local] for c in coefficients), t)
-    after = at >= times[-1]
-    if after.any():
-        position, velocity, acceleration, jerk = result
-        position[after] = positions[-1]
-        velocity[after] = acceleration[after] = jerk[after] = 0.0
-    return result
+    states (n, k) (QuinticSpline, for one sampling)."""
+    return QuinticSpline(times, positions, velocities, accelerations).sample(at)

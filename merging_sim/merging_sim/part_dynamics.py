@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -20,7 +21,6 @@ from merging_core.dynamics import (
     part_wrench,
     structure_matrix,
 )
-from merging_core.kinematics import lever_arms, skew
 from merging_core.pose import Pose
 from merging_core.system_model import SystemModel
 
@@ -47,22 +47,66 @@ def static_preload(model: SystemModel, rotation: np.ndarray) -> np.ndarray:
     return min_norm_axis_forces(model, rotation, wrench).reshape(4, 3)
 
 
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b over the last axis (3) of broadcastable arrays (numpy's cross costs ~10 us of axis handling per call,
-    and the part's step runs at 1 kHz)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+SCALAR, VECTOR, MATRIX, TIPS = numba.float64, numba.float64[::1], numba.float64[:, ::1], numba.float64[:, :, ::1]
 
 
-def rotation_step(rotation_vector: np.ndarray) -> np.ndarray:
-    """(3, 3) the rotation by rotation_vector (rad), Rodrigues' formula: scipy's Rotation costs ~20 us per call,
-    at 1 kHz a tenth of the step."""
-    angle = float(np.linalg.norm(rotation_vector))
-    if angle == 0.0:
-        return np.eye(3)
-    unit = skew(rotation_vector / angle)
-    return np.eye(3) + np.sin(angle) * unit + (1.0 - np.cos(angle)) * (unit @ unit)
+# compiled when this module is first imported, then loaded from numba's cache beside it (the build imports it once)
+@numba.njit(
+    (TIPS, TIPS, SCALAR, VECTOR, MATRIX, VECTOR, VECTOR, MATRIX, MATRIX, MATRIX, SCALAR, VECTOR, SCALAR, SCALAR),
+    cache=True,
+    nogil=True,
+)
+def integrate(
+    tips,
+    tip_velocities,
+    step,
+    position,
+    rotation,
+    velocity,
+    angular_velocity,
+    preload,
+    ball_joints,
+    inertia,
+    mass,
+    gravity,
+    stiffness,
+    damping,
+):
+    """Semi-implicit Euler over len(tips) sub-steps of step s: tips (n, 4, 3) m and their velocities (n, 4, 3) m/s
+    during each; the part's CoM position m, attitude matrix, CoM velocity m/s and angular velocity rad/s (world)
+    at the start; preload (4, 3) N, ball_joints (4, 3) m and inertia (3, 3) kg m^2 in the part frame, mass kg,
+    gravity m/s^2, the joints' stiffness N/m and damping N s/m. Returns the state at the end and the joint forces
+    on the part (4, 3) N summed over the sub-steps. Compiled (numba, cached on disk): the numpy version of this
+    loop, ~40 small-array calls per 1 ms sub-step, took a quarter of a core and held off the drivers beside it."""
+    total = np.zeros((4, 3))
+    for n in range(tips.shape[0]):
+        arms = ball_joints @ rotation.T
+        forces = np.empty((4, 3))
+        torque = np.zeros(3)
+        net_force = np.zeros(3)
+        for i in range(4):
+            joint_velocity = velocity + np.cross(angular_velocity, arms[i])
+            force = (
+                preload[i]
+                + stiffness * (tips[n, i] - arms[i] - position)
+                + damping * (tip_velocities[n, i] - joint_velocity)
+            )
+            forces[i] = force
+            torque += np.cross(arms[i], force)
+            net_force += force
+        total += forces
+        world_inertia = rotation @ inertia @ rotation.T
+        torque -= np.cross(angular_velocity, world_inertia @ angular_velocity)
+        velocity = velocity + step * (gravity + net_force / mass)
+        angular_velocity = angular_velocity + step * np.linalg.solve(world_inertia, torque)
+        position = position + step * velocity
+        rotation_vector = angular_velocity * step
+        angle = np.sqrt(rotation_vector @ rotation_vector)
+        if angle > 0.0:  # Rodrigues' formula
+            x, y, z = rotation_vector / angle
+            unit = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+            rotation = (np.eye(3) + np.sin(angle) * unit + (1.0 - np.cos(angle)) * (unit @ unit)) @ rotation
+    return position, rotation, velocity, angular_velocity, total
 
 
 MAX_STEP = 5e-3  # s, longest integration sub-step
@@ -98,20 +142,36 @@ class CompliantPart:
         momentum changes by exactly (mean force + m g) x duration (semi-implicit Euler)."""
         model, state = self.model, self.state
         preload = static_preload(model, state.rotation)  # the attitude changes by microradians within a step
-        total = np.zeros((4, 3))
-        stiffness, damping, mass = self.stiffness, self.damping, model.part_mass
-        for tip, tip_velocity in zip(tips, tip_velocities, strict=True):
-            arms = lever_arms(model, state.rotation)[0]
-            joint_velocities = state.velocity + cross(state.angular_velocity, arms)
-            forces = preload + stiffness * (tip - arms - state.position) + damping * (tip_velocity - joint_velocities)
-            total += forces
-            inertia = state.rotation @ model.part_inertia @ state.rotation.T
-            omega = state.angular_velocity
-            torque = cross(arms, forces).sum(axis=0) - cross(omega, inertia @ omega)
-            state.velocity = state.velocity + step * (model.gravity + forces.sum(axis=0) / mass)
-            state.angular_velocity = omega + step * np.linalg.solve(inertia, torque)
-            state.position = state.position + step * state.velocity
-            state.rotation = rotation_step(state.angular_velocity * step) @ state.rotation
+        arrays = (
+            tips,
+            tip_velocities,
+            state.position,
+            state.rotation,
+            state.velocity,
+            state.angular_velocity,
+            preload,
+            model.ball_joints,
+            model.part_inertia,
+        )
+        tips, tip_velocities, position, rotation, velocity, angular_velocity, preload, joints, inertia = (
+            np.ascontiguousarray(array, dtype=float) for array in arrays
+        )
+        state.position, state.rotation, state.velocity, state.angular_velocity, total = integrate(
+            tips,
+            tip_velocities,
+            float(step),
+            position,
+            rotation,
+            velocity,
+            angular_velocity,
+            preload,
+            joints,
+            inertia,
+            float(model.part_mass),
+            np.ascontiguousarray(model.gravity, dtype=float),
+            float(self.stiffness),
+            float(self.damping),
+        )
         self.joint_forces = total / len(tips)
 
     def internal_forces(self) -> tuple[np.ndarray, np.ndarray]:

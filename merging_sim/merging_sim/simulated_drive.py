@@ -108,10 +108,11 @@ class SimulatedDrive:
         trajectory = self.trajectory
         tau, rate, rate_change, _ = self.clock.ramp.clock(times)
         position, velocity, acceleration, _ = trajectory.kinematics(tau)
-        before = tau - trajectory.start_time < trajectory.times[0]  # from the state at receipt (jtc semantics)
-        for k in np.flatnonzero(before):
-            state = trajectory.sample(float(tau[k]))
-            position[k], velocity[k], acceleration[k] = state.position, state.velocity, state.acceleration
+        if tau[0] - trajectory.start_time < trajectory.times[0]:  # (the clock never runs back)
+            before = tau - trajectory.start_time < trajectory.times[0]  # from the state at receipt (jtc semantics)
+            for k in np.flatnonzero(before):
+                state = trajectory.sample(float(tau[k]))
+                position[k], velocity[k], acceleration[k] = state.position, state.velocity, state.acceleration
         rate, rate_change = rate[:, None], rate_change[:, None]
         self.hold = position[-1].copy()
         return position, velocity * rate, acceleration * rate**2 + velocity * rate_change
