@@ -23,7 +23,7 @@ import numpy as np
 import ruckig
 
 from .time_scaling import JerkPhases
-from .trajectory_interpolation import sample_points
+from .trajectory_interpolation import QuinticSpline
 
 # s from the detection to the start of the ramp: the latency budget for every peer to hear the stop before its
 # ramp begins (design ~1 ms, DDS delivery, the peer's executor and its next loop step on a shared control core;
@@ -246,10 +246,12 @@ def trajectory_sampler(trajectories: list) -> TrajectorySampler:
     first = trajectories[0]
     if all(np.array_equal(t.times, first.times) and t.start_time == first.start_time for t in trajectories):
         times, start = first.times, first.start_time
-        stacked = [np.concatenate([getattr(t, name) for t in trajectories], axis=1) for name in FIELDS]
+        spline = QuinticSpline(
+            times, *(np.concatenate([getattr(t, name) for t in trajectories], axis=1) for name in FIELDS)
+        )
 
         def sample(clock: np.ndarray):
-            return sample_points(times, *stacked, clock - start)[1:]
+            return spline.sample(clock - start)[1:]
 
         return sample
 

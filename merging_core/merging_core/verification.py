@@ -5,6 +5,7 @@ drivers execute, the trajectory points interpolated as they interpolate them; |F
 from __future__ import annotations
 
 import dataclasses
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -23,6 +24,10 @@ POSE_TOLERANCE = 1e-9  # m and rad
 RIGIDITY_TOLERANCE = 1e-9  # m
 VERIFY_CHUNK = 20_000  # samples checked at once (~60 MB of arrays)
 JOINT_PAIRS = np.triu_indices(4, 1)  # the six pairs of ball joints whose distances a rigid part keeps
+# the planned forces of each stretch are checked on this thread while the caller's checks the executed reference:
+# numpy releases the GIL in its array loops (plan_merge of the benchmark's docking request 30.7 -> 21.7 ms; a third
+# thread, halving the reference, made it 25.3 ms on two cores)
+FORCE_CHECKS = ThreadPoolExecutor(1, "verification_forces")
 AXIS_PEAK_MAXIMA = ("max_position", "velocity", "acceleration", "jerk", "force")
 
 
@@ -135,6 +140,11 @@ def _check_reference(model, executed: ExecutedReference) -> tuple[AxisPeaks, flo
     return peaks, float(distance_error.max())
 
 
+def _check_force(plan: Plan, times: np.ndarray) -> np.ndarray:
+    """(12,) peak |F| of the plan's axis forces at times (s), N; PlanningError where one exceeds f_max."""
+    return _check_limit(plan.model, "force", "N", plan.axis_forces(times), plan.model.axis_limit("f_max"), times)
+
+
 def _merged(a: AxisPeaks, b: AxisPeaks) -> AxisPeaks:
     return AxisPeaks(
         np.minimum(a.min_position, b.min_position),
@@ -152,13 +162,12 @@ def verify_plan(plan: Plan, rate: float = 1000.0, point_period: float = POINT_PE
     points = plan.sample(plan.knot_times(point_period))
     times = np.unique(np.concatenate([plan.sample_times(rate), points.time]))
     peaks, distance_error = _check_reference(model, piece_ends(points))
-    f_max = model.axis_limit("f_max")
     for first in range(0, len(times), VERIFY_CHUNK):
         chunk = times[first : first + VERIFY_CHUNK]
+        forces = FORCE_CHECKS.submit(_check_force, plan, chunk)
         executed = executed_reference(points, chunk)
         chunk_peaks, chunk_distance = _check_reference(model, executed)
-        force = _check_limit(model, "force", "N", plan.axis_forces(chunk), f_max, chunk)
-        chunk_peaks = dataclasses.replace(chunk_peaks, force=force)
+        chunk_peaks = dataclasses.replace(chunk_peaks, force=forces.result())
         peaks, distance_error = _merged(peaks, chunk_peaks), max(distance_error, chunk_distance)
     final = forward_kinematics(model, executed.position[-1]).pose
     position_error, orientation_error = final.distance_to(plan.target_pose)
