@@ -42,3 +42,4 @@ class GraphClient:
             self.thread.join(10.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
+        self.context.destroy()  # and its DDS participant, which would otherwise live as long as the test process

@@ -163,11 +163,15 @@ class MergeClient:
         return self.node.get_clock().now().nanoseconds * 1e-9
 
     def close(self) -> None:
+        """End the spin thread and destroy the node and its DDS participant (Node.destroy_node leaves the action
+        client, which keeps the node and the participant alive with its endpoints while this process lives)."""
         self.closing.set()
         self.thread.join(10.0)
         self.executor.shutdown()
+        self.execute_client.destroy()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
+        self.context.destroy()
 
 
 def progress_line(elapsed: float, duration: float, pose: Pose, target: Pose, peak_internal: float) -> str:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import faulthandler
 import gc
 import os
 import sys
@@ -24,6 +25,9 @@ UNTAKEABLE_MESSAGE = "Unable to convert call argument"  # rclpy could not conver
 NORMAL_PRIORITY_THREADS = ("dds.asyn", "dds.shm.wdog")
 SPIN_TIMEOUT = 0.1  # s: a spin loop checks for shutdown at least this often
 FINISH_WAIT = 10.0  # s a GracefulNode's long-running callbacks get to end after a stop signal
+# s after the stop signal: a process still shutting down then writes every thread's Python stack to its log (a
+# launcher kills it at 30 s; a recorder that closed its bag and then never exited was seen twice, not reproduced)
+SHUTDOWN_REPORT = 20.0
 
 
 class GracefulNode(Node):
@@ -72,6 +76,7 @@ def run_node(make_node: Callable[[], Node], args=None, make_executor: Callable[[
         executor.add_node(node)
         while not process_signals.stop_requested.is_set():
             spin_once(executor, node)
+        faulthandler.dump_traceback_later(SHUTDOWN_REPORT)
         if isinstance(node, GracefulNode):
             node.request_finish()
             deadline = time.monotonic() + FINISH_WAIT

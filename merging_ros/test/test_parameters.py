@@ -19,3 +19,4 @@ def test_the_table_is_declared_with_its_descriptions_and_overrides_apply():
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
+        context.destroy()
