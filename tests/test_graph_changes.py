@@ -21,6 +21,7 @@ from merging_bringup.processes import System
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.action import ExecuteMerge
+from tests.ros_graph import GraphClient
 
 VISITOR = """
 import sys, time
@@ -94,3 +95,25 @@ def test_participants_joining_and_leaving_during_a_merge_change_nothing(tmp_path
     # 0.03-0.05 s; 0.34 s in one run of three before, on every join and leave)
     silences = {name: max(values) for name, values in read_recording(system.bag_directory).following_silence.items()}
     assert sorted(silences) == names and max(silences.values()) < 0.5 * model.supervision.heartbeat_timeout, silences
+
+
+def test_a_closed_client_leaves_the_graph_while_its_process_lives_on():
+    """An operator tool that closes its MergeClient and goes on leaves no node and no topic behind: Node.destroy_node
+    alone leaves the action client, and with it the node and its DDS participant, discoverable with their endpoints
+    for as long as the process lives."""
+    watcher = GraphClient("close_watcher")
+    watcher.start()
+    try:
+        client = MergeClient("closing_client", namespace="/closing")
+
+        def seen() -> tuple[set[str], list[str]]:
+            topics = {name for name, _ in watcher.node.get_topic_names_and_types()}
+            return {t for t in topics if t.startswith("/closing/")}, watcher.node.get_node_names()
+
+        watcher.wait_for(lambda: "/closing/execute_merge/_action/status" in seen()[0], 30.0, "the client's topics")
+        client.close()
+        watcher.wait_for(
+            lambda: not seen()[0] and "closing_client" not in seen()[1], 30.0, "the closed client to leave the graph"
+        )
+    finally:
+        watcher.close()
