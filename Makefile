@@ -39,6 +39,7 @@ demo: setup
 bench: setup
 	$(ENV) python tests/benchmarks/bench_planner.py
 	$(ENV) python tests/benchmarks/bench_system.py
+	$(ENV) python tests/benchmarks/bench_replay.py
 
 clean:
 	rm -rf build install log .venv

@@ -9,7 +9,7 @@ import numpy as np
 from mcap.reader import make_reader
 from scipy.spatial.transform import Rotation
 
-from merging_bringup.report import executed_plan, planned_axis_values, reference_peaks
+from merging_bringup.report import StopMetrics, executed_plan, planned_axis_values, reference_peaks, stop_metrics
 from merging_core.dynamics import axis_forces
 
 
@@ -31,12 +31,31 @@ def assert_strict_mcap(bag: Path) -> None:
     assert count == summary[0]["messages"] == reader.get_summary().statistics.message_count
 
 
-def assert_reference_within_limits(recording, model):
+def assert_reference_within_limits(recording, model, lost: tuple[str, ...] = ()):
     """What the drivers executed, read back from the bag: v, a, jerk within the motion limits while following and
-    a, jerk within the e-stop limits while stopping, 1e-6 relative."""
+    a, jerk within the e-stop limits while stopping, 1e-6 relative. Every positioner's reference must be there while
+    following, and with a stop every positioner's but those whose driver was lost (killed) while stopping."""
     peaks = reference_peaks(recording, model)
+    names = [p.name for p in model.positioners]
+    missing = sorted(set(names) - set(peaks.following))
+    assert not missing, f"no executed reference of {missing} while following: {peaks}"
+    if recording.path_stops:
+        missing = sorted(set(names) - set(lost) - set(peaks.stopping))
+        assert not missing, f"no executed reference of {missing} after the stop: {peaks}"
     for name in ("velocity", "acceleration", "jerk", "stop_acceleration", "stop_jerk"):
         assert getattr(peaks, name) <= 1.0 + 1e-6, peaks
+
+
+def recorded_stop(recording, model, lost: tuple[str, ...] = ()) -> StopMetrics:
+    """The recording's first coordinated stop, complete: every positioner but the lost ones (a killed driver)
+    reported after the ramp start and came to rest, and forces were recorded after it."""
+    stop = stop_metrics(recording, model)
+    assert stop is not None, "no coordinated stop in the recording"
+    missing = sorted({p.name for p in model.positioners} - set(lost) - set(stop.at_rest))
+    assert not missing, f"no joint_states of {missing} after the stop's ramp start: {stop}"
+    assert stop.standstill_after is not None and np.isfinite(stop.standstill_after), f"never at rest: {stop}"
+    assert stop.peak_internal_force is not None and stop.peak_force_ratio is not None, f"no forces after: {stop}"
+    return stop
 
 
 def peak_internal_force(recording, stop=None, settle: float = 0.5) -> float:
@@ -100,3 +119,23 @@ def dynamic_force_deviation(recording, model) -> tuple[float, float]:
     accelerating = np.abs(accelerations).max(axis=1) > 1e-6
     planned_dynamic, recorded_dynamic = planned - static, recorded - static
     return float(np.abs(recorded_dynamic - planned_dynamic)[accelerating].max()), float(np.abs(planned_dynamic).max())
+
+
+LIVE_TOPICS = {"/rosout", "/parameter_events"}  # a replay's recorder also hears the live nodes on these
+
+
+def raw_messages(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
+    """topic -> (log time ns, CDR bytes) in log-time order."""
+    messages = {}
+    with next(bag.glob("*.mcap")).open("rb") as stream:
+        for _, channel, message in make_reader(stream).iter_messages(log_time_order=True):
+            messages.setdefault(channel.topic, []).append((message.log_time, message.data))
+    return messages
+
+
+def replay_deviation(original: dict, replayed: dict, topics) -> np.ndarray:
+    """s: how far each replayed message's log time is from its recorded one, less the replay's median offset."""
+    offsets = []
+    for topic in sorted(topics):
+        offsets += [new - old for (new, _), (old, _) in zip(replayed[topic], original[topic], strict=True)]
+    return np.abs(np.array(offsets) - np.median(offsets)) * 1e-9

@@ -90,31 +90,48 @@ def test_the_forces_of_a_canopen_merge_obey_newton_and_follow_the_plan(request, 
     assert deviation < 0.1 * peak, (deviation, peak)
 
 
+def longest_gap(stamps: list[float], start: float, end: float) -> float:
+    """s: the longest interval of [start, end] without one of stamps."""
+    inside = sorted(t for t in stamps if start <= t <= end)
+    return float(np.diff([start, *inside, end]).max())
+
+
 def test_the_can_logs_show_sync_pdos_and_heartbeats_of_every_drive(cia402_run):
-    """Every bus's candump log, read back by python-can: SYNCs through the motion, the synchronous TPDOs of each of
-    its three drives on almost every SYNC, the authority RPDOs, heartbeats of each drive and of the master, and no
-    emergency before the motion's end (at shutdown the drives report their master's heartbeat lost: 0x8130)."""
+    """Every bus's candump log, read back by python-can: SYNCs all through the motion, each answered by the
+    synchronous TPDOs of each of its three drives, the authority RPDOs, heartbeats of each drive and of the master
+    never missing for as long as their consumers allow, and no emergency before the motion's end (at shutdown the
+    drives report their master's heartbeat lost: 0x8130). What the cell would have stopped on is the bound: a SYNC
+    gap as long as the drivers' heartbeat timeout, a heartbeat missing for that long."""
     _, bag = cia402_run
     model = load_model(default_model_path())
-    config = model.canopen
+    config, timeout = model.canopen, model.supervision.heartbeat_timeout
     recording = read_recording(bag)
     event = executed_plan(recording)
     start, duration = seconds(event.plan.start_time), seconds(event.plan.duration)
     end = start + duration
     buses = {bus.name: bus for bus in read_can_logs(bag)}
     assert sorted(buses) == [p.name for p in model.positioners]
+    synchronous = [
+        base
+        for kind, base in zip(profile.TPDO_TRANSMISSION, profile.TPDO_COB_BASES, strict=True)
+        if kind == profile.SYNCHRONOUS
+    ]
+    assert synchronous
     for positioner, node_ids in zip(model.positioners, config.node_ids, strict=True):
         bus = buses[positioner.name]
         frames = list(can.CanutilsLogReader(bag / "can" / f"{positioner.name}.log"))
         syncs = [m.timestamp for m in frames if m.arbitration_id == 0x080 and start <= m.timestamp <= end]
-        # one SYNC per driver loop step at least sync_period apart (a driver held off skips some: measured 143-200)
-        assert len(syncs) >= 0.5 * duration / config.sync_period, len(syncs)
+        assert syncs and longest_gap(syncs, start, end) < timeout, (positioner.name, len(syncs))
         for node in node_ids:
-            for kind, base in zip(profile.TPDO_TRANSMISSION, profile.TPDO_COB_BASES, strict=True):
-                if kind == profile.SYNCHRONOUS:
-                    assert bus.pdos[base + node] >= 0.8 * len(syncs), (node, hex(base))
-            assert bus.heartbeats[node] >= duration / config.heartbeat_period * 0.8
-        assert bus.heartbeats[config.master_node_id] >= duration / config.heartbeat_period * 0.5
+            for base in synchronous:
+                # each SYNC of the motion answered (the last one's answer may fall after the motion's end)
+                answers = [m.timestamp for m in frames if m.arbitration_id == base + node and syncs[0] <= m.timestamp]
+                answered = sum(1 for t in answers if t <= syncs[-1] + timeout)
+                assert answered >= len(syncs), (positioner.name, node, hex(base), answered, len(syncs))
+            heartbeats = [m.timestamp for m in frames if m.arbitration_id == 0x700 + node]
+            assert longest_gap(heartbeats, start, end) < timeout, (positioner.name, node)
+        master = [m.timestamp for m in frames if m.arbitration_id == 0x700 + config.master_node_id]
+        assert longest_gap(master, start, end) < timeout, positioner.name
         for number in range(1, len(profile.RPDOS) + 1):
             assert bus.pdos[0x100 + 0x100 * number + node_ids[0]] >= 1
         early = [(round(t - start, 3), node, hex(code)) for t, node, code in bus.emergencies if t <= end]

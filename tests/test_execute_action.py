@@ -151,37 +151,6 @@ def test_a_second_execution_during_a_merge_is_refused_busy_and_the_first_finishe
     assert result.position_error < 1e-4 and result.orientation_error < np.radians(0.001)
 
 
-def test_a_driver_not_ready_before_the_start_stops_the_cell_before_anything_moves(cell):
-    """positioner_2's driver is held off (SIGSTOP) from before the plan until after its start: it never takes its
-    trajectory in time, so its drives never get authority; its peers, which never heard it take one, stop the cell
-    when its silence exceeds the heartbeat timeout at the start. Nothing moves (its drives hold while the others
-    would have driven into the part)."""
-    merge, _ = move_from_here(cell, 0.01)
-    before = cell.part_pose.position.copy()
-    cell.peak_internal_force = 0.0
-    driver = cell.system.node("driver_positioner_2").process
-    driver.send_signal(signal.SIGSTOP)
-    try:
-        result = cell.on_spin_thread(send(cell, ExecuteMerge.Goal(request=merge), []).get_result_async)
-        time.sleep(2.5)  # longer than the planner's start delay
-    finally:
-        driver.send_signal(signal.SIGCONT)
-    cell.wait_until(result.done, 30.0, "the stopped merge's result")
-    outcome = result.result().result
-    assert outcome.error_code == ExecuteMerge.Result.STOPPED, outcome.error_string
-    # announced by its peers (positioner_2's driver silent or not granting), or by itself just after its resume
-    # (its peers' commands still on their way to it): either way before anything moved
-    assert "not ready" in outcome.error_string and "positioner_2" in outcome.error_string, outcome.error_string
-    time.sleep(0.5)
-    # its peers decide at the start (a silent peer's commands may still be on their way before it), so the others
-    # move a few um in the STOP_LEAD and the ramp before they stand still again (measured 8 um)
-    assert np.linalg.norm(cell.part_pose.position - before) < 20e-6
-    assert cell.peak_internal_force < 200.0, cell.peak_internal_force
-    # what the paused driver missed reaches it when DDS repairs it (a reliable writer's heartbeat, 3 s in Fast DDS;
-    # measured: 2.3 s after the resume); a merge requested before that stops at its start for the same reason
-    time.sleep(3.5)
-
-
 def test_the_goal_tolerance_of_the_goal_is_honoured(cell):
     merge, _ = move_from_here(cell, 0.002)
     before = cell.part_pose.position.copy()
@@ -197,3 +166,35 @@ def test_the_goal_tolerance_of_the_goal_is_honoured(cell):
     cell.wait_until(result.done, 60.0, "the merge result")
     assert result.result().result.error_code == ExecuteMerge.Result.SUCCESSFUL
     assert "within 0.5 mm / 0.00572958 deg" in result.result().result.error_string  # the goal's, not the default
+
+
+def test_a_driver_not_ready_before_the_start_stops_the_cell_before_anything_moves(cell):
+    """positioner_2's driver is held off (SIGSTOP) from before the plan until its peers have stopped the cell: it
+    never takes its trajectory in time, so its drives never get authority; its peers, which never heard it take one,
+    stop the cell when its silence exceeds the heartbeat timeout at the start. Nothing moves (its drives hold while
+    the others would have driven into the part). Last in the module: what the paused driver missed reaches it only
+    when DDS repairs it (a reliable writer's heartbeat, 3 s in Fast DDS), and a merge requested before that would
+    stop at its start for the same reason."""
+    merge, _ = move_from_here(cell, 0.01)
+    before = cell.part_pose.position.copy()
+    cell.peak_internal_force = 0.0
+    cell.path_stop = None
+    driver = cell.system.node("driver_positioner_2").process
+    driver.send_signal(signal.SIGSTOP)
+    try:
+        result = cell.on_spin_thread(send(cell, ExecuteMerge.Goal(request=merge), []).get_result_async)
+        # held off until its peers have stopped the cell (past the start), however long the planning took
+        cell.wait_until(lambda: cell.path_stop is not None or result.done(), 60.0, "the peers' stop at the start")
+    finally:
+        driver.send_signal(signal.SIGCONT)
+    cell.wait_until(result.done, 30.0, "the stopped merge's result")
+    outcome = result.result().result
+    assert outcome.error_code == ExecuteMerge.Result.STOPPED, outcome.error_string
+    # announced by its peers (positioner_2's driver silent or not granting), or by itself just after its resume
+    # (its peers' commands still on their way to it): either way before anything moved
+    assert "not ready" in outcome.error_string and "positioner_2" in outcome.error_string, outcome.error_string
+    time.sleep(0.5)
+    # its peers decide at the start (a silent peer's commands may still be on their way before it), so the others
+    # move a few um in the STOP_LEAD and the ramp before they stand still again (measured 8 um)
+    assert np.linalg.norm(cell.part_pose.position - before) < 20e-6
+    assert cell.peak_internal_force < 200.0, cell.peak_internal_force

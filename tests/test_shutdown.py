@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import psutil
 import pytest
 
 from merging_bringup.demo import MISALIGNMENT_DEG, MISALIGNMENT_MM, merge_request
@@ -87,13 +88,23 @@ def test_sigint_to_a_running_cell_exits_every_node_cleanly(tmp_path, moment):
                 return client.path_stop is not None
 
             client.wait_until(request_stop, 10.0, "the drivers' stop")
-            time.sleep(0.1)  # inside the ramp
+            ramp_start = seconds(client.path_stop.header.stamp)
+            client.wait_until(lambda: client.now() >= ramp_start, 10.0, "the stop's ramp start")
         elif moment == "during a service call":
-            request = merge_request("time_optimal", 0.0, 0.0)
+            # a plan with a slow creep takes the planner seconds to verify (1 kHz over ~1000 s): SIGINT comes once
+            # it is seen computing, and the answer has not come
+            request = merge_request("time_optimal", 0.005, 0.000005)
             request.request.execute = False
-            client.plan_client.call_async(request)  # the planner is answering it (about 0.1 s) when SIGINT comes
+            planner = psutil.Process(system.node("planner").process.pid)
+            busy = planner.cpu_times().user
+            answer = client.plan_client.call_async(request)
+            client.wait_until(lambda: planner.cpu_times().user > busy + 0.5, 30.0, "the planner computing the plan")
         for node in system.nodes:
             node.process.send_signal(signal.SIGINT)
+        if moment == "during a stop":
+            assert client.now() < ramp_start + client.path_stop.stop_duration, "SIGINT came after the stop's ramp"
+        elif moment == "during a service call":
+            assert not answer.done(), "SIGINT came after the planner's answer"
     finally:
         client.close()
         codes = system.stop()

@@ -112,6 +112,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def resume_silenced(client: MergeClient, system: System, injections: list[Injection], injected: set[str]) -> None:
+    """SIGCONT to every silenced process while the cell is still recorded, and wait until it publishes the present
+    again: a silenced simulated cell catches up in simulated time what its drives did meanwhile (they hold on to
+    their authority and the stop they were told), so the bag shows the stop that the silence caused."""
+    silenced = [i for i in injections if i.kind == "silence" and f"{i.kind}:{i.target}" in injected]
+    if not silenced:
+        return
+    resumed_at = client.now()
+    for injection in silenced:
+        system.node(injection.target).process.send_signal(signal.SIGCONT)
+        print(f"resumed {injection.target}")
+    if any(i.target == "part_sim" for i in silenced):
+        client.wait_until(
+            lambda: client.part_pose_msg is not None and seconds(client.part_pose_msg.header.stamp) >= resumed_at,
+            30.0,
+            "the resumed simulated cell to catch up",
+        )
+
+
 def execute_and_watch(
     client: MergeClient,
     system: System,
@@ -146,6 +165,7 @@ def execute_and_watch(
         print(progress(), end="")
         time.sleep(0.1)
     print(progress())
+    resume_silenced(client, system, injections, injected)
     if result.done():
         executed = result.result().result
         print(f"{executed.plan.message}; {executed.error_string}")

@@ -3,7 +3,7 @@
   stall:<joint>@<t>            the simulated drive's axis jams (e.g. stall:positioner_2_z@4s)
   lag:<joint>@<t>              the simulated axis loses bandwidth and feed-forward; its following error grows
   kill:<process>@<t>           SIGKILL of a node process: driver_positioner_<i>, planner, recorder, part_sim
-  silence:<process>@<t>        SIGSTOP of a node process (it stops publishing; resumed before shutdown)
+  silence:<process>@<t>        SIGSTOP of a node process (it stops publishing; resumed after the merge, recorded)
   pause:<process>@<t>:<d>      SIGSTOP of a node process, SIGCONT d s later (e.g. pause:driver_positioner_2@3s:0.1s)
   drive_fault:<joint>@<t>      cia402: the axis's drive faults (EMCY, statusword fault bit) with a controlled stop
   drive_heartbeat:<positioner>@<t>  cia402: the positioner's drives stop their heartbeats (and keep working)

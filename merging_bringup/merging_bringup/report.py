@@ -55,40 +55,45 @@ RESTING_REFERENCE = 1e-9  # m/s: a reference this slow is at rest
 
 @dataclass(frozen=True)
 class StopMetrics:
-    """The first coordinated stop of a recording: when, who, why, and how the cell came to rest."""
+    """The first coordinated stop of a recording: when, who, why, and how the cell came to rest. A figure whose data
+    the recording lacks is None (nothing recorded after the ramp start), never a zero."""
 
     time: float  # s since the epoch: the common start of the stop's ramp
     origin: str
     reason: str
-    standstill_after: float  # s from the ramp start until every still-publishing axis is below STANDSTILL_VELOCITY
-    peak_internal_force: float  # N, from the ramp start to the end of the recording
-    peak_force_ratio: float  # max |axis force| / limit from the ramp start on
+    at_rest: tuple[str, ...]  # positioners with joint_states after the ramp start: the standstill is judged on them
+    standstill_after: float | None  # s from the ramp start until every judged axis is below STANDSTILL_VELOCITY
+    peak_internal_force: float | None  # N, from the ramp start to the end of the recording
+    peak_force_ratio: float | None  # max |axis force| / limit from the ramp start on
 
 
 def stop_metrics(recording: MergeRecording, model) -> StopMetrics | None:
+    """The first stop's figures, or None without a stop. A positioner whose joint_states end before the ramp start
+    (its driver gone) is left out of at_rest; one that never comes to rest makes the standstill inf."""
     if not recording.path_stops:
         return None
     stamp, origin, reason = recording.path_stops[0]
-    standstill = 0.0
-    for name, times in recording.joint_time.items():
-        times = np.array(times)
+    standstill, at_rest = None, []
+    for name in sorted(recording.joint_time):
+        times = np.array(recording.joint_time[name])
         speeds = np.abs(np.array(recording.joint_velocity[name])).max(axis=1)
         after = times >= stamp
         if not after.any():
-            continue  # this positioner's driver was gone before the stop
+            continue
+        at_rest.append(name)
         still = after & (speeds < STANDSTILL_VELOCITY)
-        standstill = max(standstill, times[still][0] - stamp if still.any() else np.inf)
-    force_times = np.array(recording.force_time)
-    after = force_times >= stamp
+        standstill = max(standstill or 0.0, float(times[still][0] - stamp) if still.any() else float("inf"))
+    after = np.array(recording.force_time) >= stamp
     internal = np.abs(np.array(recording.internal_force))[after]
     forces = np.abs(np.array(recording.axis_force))[after] / model.axis_limit("f_max")
     return StopMetrics(
         stamp,
         origin,
         reason,
-        float(standstill),
-        float(internal.max()) if internal.size else 0.0,
-        float(forces.max()) if forces.size else 0.0,
+        tuple(at_rest),
+        standstill,
+        float(internal.max()) if internal.size else None,
+        float(forces.max()) if forces.size else None,
     )
 
 
@@ -96,21 +101,26 @@ def stop_metrics(recording: MergeRecording, model) -> StopMetrics | None:
 class ReferencePeaks:
     """Peaks of the references the drivers executed (controller_state), as ratios to their limits: while
     following (before the first stop's ramp) against v, a, jerk; while stopping against a_stop, j_stop. Jerk is the
-    finite difference of consecutive reference accelerations (their mean jerk, a lower bound of the peak)."""
+    finite difference of consecutive reference accelerations (their mean jerk, a lower bound of the peak). following
+    and stopping name the positioners whose references were judged in each (two samples at least); a peak of a
+    part nobody was judged in is 0 and says nothing."""
 
     velocity: float
     acceleration: float
     jerk: float
     stop_acceleration: float
     stop_jerk: float
+    following: tuple[str, ...]
+    stopping: tuple[str, ...]
 
 
 def reference_peaks(recording: MergeRecording, model) -> ReferencePeaks:
     stop_ns = min((round(stop[0] * 1e9) for stop in recording.path_stops), default=None)
-    peaks = dict.fromkeys(ReferencePeaks.__dataclass_fields__, 0.0)
+    peaks = dict.fromkeys(("velocity", "acceleration", "jerk", "stop_acceleration", "stop_jerk"), 0.0)
+    judged = {"following": [], "stopping": []}
     limits = {name: model.axis_limit(name).reshape(-1, 3) for name in ("v_max", "a_max", "j_max", "a_stop", "j_stop")}
     names = [p.name for p in model.positioners]
-    for name, stamps in recording.reference_time_ns.items():
+    for name, stamps in sorted(recording.reference_time_ns.items()):
         index = names.index(name)
         times = np.array(stamps, dtype=np.int64)
         velocity = np.abs(np.array(recording.reference_velocity[name]))
@@ -118,6 +128,9 @@ def reference_peaks(recording: MergeRecording, model) -> ReferencePeaks:
         jerk = np.abs(np.diff(acceleration, axis=0)) / (np.diff(times)[:, None] * 1e-9)
         following = times < stop_ns if stop_ns is not None else np.ones(len(times), dtype=bool)
         following_steps = following[1:]  # steps that end before the ramp starts
+        for part, steps in (("following", following_steps), ("stopping", ~following_steps)):
+            if steps.any():
+                judged[part].append(name)
         for key, values, mask, limit in (
             ("velocity", velocity, np.ones(len(times), dtype=bool), "v_max"),
             ("acceleration", np.abs(acceleration), following, "a_max"),
@@ -127,7 +140,7 @@ def reference_peaks(recording: MergeRecording, model) -> ReferencePeaks:
         ):
             if mask.any():
                 peaks[key] = max(peaks[key], float((values[mask] / limits[limit][index]).max()))
-    return ReferencePeaks(**peaks)
+    return ReferencePeaks(**peaks, following=tuple(judged["following"]), stopping=tuple(judged["stopping"]))
 
 
 @dataclass(frozen=True)
@@ -252,10 +265,10 @@ def _timeline(c: ReportContext) -> list[str]:
         planned = [(align, "standoff reached")] + ([(align + dock, "docked at the target")] if dock > 0 else [])
         lines += [f"| {t:.3f} | {text} |" for t, text in planned if c.stop is None or c.t0 + t < c.stop.time]
     if c.stop is not None:
-        lines += [
-            f"| {c.stop.time - c.t0:.3f} | COORDINATED STOP by {c.stop.origin}: {c.stop.reason} |",
-            f"| {c.stop.time + c.stop.standstill_after - c.t0:.3f} | all axes at standstill |",
-        ]
+        lines.append(f"| {c.stop.time - c.t0:.3f} | COORDINATED STOP by {c.stop.origin}: {c.stop.reason} |")
+        if c.stop.standstill_after is not None:
+            rest = c.stop.time + c.stop.standstill_after - c.t0
+            lines.append(f"| {rest:.3f} | axes of {', '.join(c.stop.at_rest)} at standstill |")
     lines.append("")
     return lines
 
@@ -268,9 +281,10 @@ def _stop_section(c: ReportContext) -> list[str]:
             "## Coordinated stop",
             "",
             f"- ramp start to standstill (every axis below {STANDSTILL_VELOCITY * 1e3:.1f} mm/s): "
-            f"{c.stop.standstill_after * 1e3:.0f} ms",
-            f"- peak internal force from detection on: {c.stop.peak_internal_force:.0f} N",
-            f"- peak axis force from detection on: {c.stop.peak_force_ratio * 100:.1f} % of its limit",
+            + _figure(c.stop.standstill_after, 1e3, "ms", ".0f")
+            + (f" ({', '.join(c.stop.at_rest)})" if c.stop.at_rest else ""),
+            "- peak internal force from detection on: " + _figure(c.stop.peak_internal_force, 1.0, "N", ".0f"),
+            "- peak axis force from detection on: " + _figure(c.stop.peak_force_ratio, 100.0, "% of its limit", ".1f"),
             "",
         ]
         axes = stop_axes(c.recording, c.model)
@@ -295,6 +309,11 @@ def _stop_section(c: ReportContext) -> list[str]:
             lines.append("")
 
     return lines
+
+
+def _figure(value: float | None, scale: float, unit: str, spec: str) -> str:
+    """A figure of the report with its unit, or what is missing when the recording has no data for it."""
+    return "not recorded (no data after the ramp start)" if value is None else f"{value * scale:{spec}} {unit}"
 
 
 def _pose_section(c: ReportContext) -> tuple[list[str], list]:
@@ -416,6 +435,9 @@ def _reference_section(c: ReportContext) -> list[str]:
             "|---|---|---|---|---|---|",
             f"| peak | {peaks.velocity:.6f} | {peaks.acceleration:.6f} | {peaks.jerk:.6f} | "
             f"{peaks.stop_acceleration:.6f} | {peaks.stop_jerk:.6f} |",
+            "",
+            f"Judged while following: {', '.join(peaks.following) or 'none'}; while stopping: "
+            f"{', '.join(peaks.stopping) or 'none'}.",
         ]
     return lines
 

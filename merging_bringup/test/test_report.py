@@ -7,7 +7,7 @@ from merging_bringup.report import RESTING_REFERENCE, rest_time
 RATE_NS = 20_000_000  # the drivers' 50 Hz references
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=50)
 @given(st.floats(0.05, 0.4), st.floats(0.0, 0.02), st.floats(1e-3, 1e-2))
 def test_the_rest_time_of_a_sampled_ramp_is_found_between_its_samples(stop, first_sample, v0):
     """A reference braking with a jerk-limited final phase (v = j r^2 / 2) comes to rest at stop s after the ramp

@@ -34,7 +34,7 @@ def random_state(model, rv, a, w, alpha, scale):
     return rotation, structure_matrix(model, rotation), wrench
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(rotvec, vec, vec, vec, st.floats(0.5, 2.0))
 def test_min_norm_solution_solves_and_matches_svd_pseudo_inverse(model, rv, a, w, alpha, k):
     rotation, structure, wrench = random_state(model, rv, a, w, alpha, k)
@@ -43,7 +43,7 @@ def test_min_norm_solution_solves_and_matches_svd_pseudo_inverse(model, rv, a, w
     np.testing.assert_allclose(forces[0], np.linalg.pinv(structure[0]) @ wrench[0], atol=1e-7)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(rotvec, st.lists(st.floats(-1e4, 1e4), min_size=12, max_size=12).map(np.array))
 def test_null_space_forces_leave_the_wrench_unchanged(model, rv, epsilon):
     structure = structure_matrix(model, Rotation.from_rotvec(rv).as_matrix())[0]
@@ -147,7 +147,7 @@ def test_paper_objective_optimum_is_the_min_norm_force(model):
         assert paper_objective(forces, velocities, 1.0, c2) < paper_objective(forces + internal, velocities, 1.0, c2)
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30)
 @given(cells(), rotvec, st.lists(st.tuples(vec, vec, vec), min_size=2, max_size=6))
 def test_one_attitude_gives_the_forces_each_sample_gives_alone(cell, rv, motions):
     """A translation's samples share one attitude: axis_forces then uses one W^+ and one inertia for all of them,

@@ -8,7 +8,7 @@ looser reference 1.0102 was seen once, where both ramps of the acceleration reac
 from unittest import mock
 
 import numpy as np
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from merging_core import shortest_scaling
@@ -62,7 +62,7 @@ def second_order_optimum(model, path: GeodesicPath, velocity: float) -> float:
     return float(np.sum(2.0 * h / (speed[1:] + speed[:-1])))
 
 
-@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=10)
 @given(force_binding_merges())
 def test_the_envelope_motion_is_verified_never_slower_and_within_two_percent_of_the_optimum(merge):
     model, initial, target = merge

@@ -29,7 +29,7 @@ def accept(joints=JOINTS, stamp=0.0, times=(0.0, 1.0), positions=None, velocitie
 value = st.floats(-1.0, 1.0)
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=50)
 @given(*[st.tuples(value, value, value).map(np.array) for _ in range(6)], st.floats(0.05, 5.0))
 def test_quintic_hermite_meets_both_end_states(p0, v0, a0, p1, v1, a1, h):
     start, end = AxisState(p0, v0, a0), AxisState(p1, v1, a1)
@@ -69,7 +69,7 @@ def test_bad_trajectories_are_rejected(kwargs, text):
     assert text in str(error.value)
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30)
 @given(st.integers(2, 12), st.integers(0, 2**32 - 1))
 def test_sampled_points_are_each_pieces_own_quintic_exactly(count, seed):
     """sample_points (coefficients once per piece) gives bit for bit what quintic_hermite, the drivers'

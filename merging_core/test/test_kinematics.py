@@ -15,7 +15,7 @@ def ik_s(model, s):
     return inverse_kinematics(model, Pose.from_zxz(s[:3], *s[3:]))
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(small, small, small, angle, angle, angle)
 def test_forward_kinematics_inverts_inverse_kinematics(model, x, y, z, ax, ay, az):
     pose = Pose.from_xyz_angles([x, y, z], [ax, ay, az])
@@ -33,7 +33,7 @@ def test_forward_kinematics_reports_rigid_body_inconsistency(model):
     assert np.argmax(np.linalg.norm(result.residuals, axis=1)) in (0, 2)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(poses_s)
 def test_zxz_jacobian_matches_finite_differences(model, s):
     s = np.array(s)
@@ -42,7 +42,7 @@ def test_zxz_jacobian_matches_finite_differences(model, s):
     np.testing.assert_allclose(zxz_jacobian(model, s), numeric, atol=1e-7)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(poses_s)
 def test_zxz_hessian_matches_finite_differences_of_the_jacobian(model, s):
     s = np.array(s)

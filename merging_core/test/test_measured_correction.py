@@ -17,7 +17,7 @@ unit = st.floats(-1.0, 1.0)
 vectors = st.tuples(unit, unit, unit).map(np.array)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 @given(cells(), st.data(), vectors, vectors)
 def test_a_rigidly_displaced_cell_is_corrected_in_one_move(model, data, shift, turn):
     """The true part sits at E K for axes that the model puts at K (E: a world transform of up to 1 mm, 1 mrad):
@@ -34,7 +34,7 @@ def test_a_rigidly_displaced_cell_is_corrected_in_one_move(model, data, shift, t
     assert distance < 1e-12 and angle < 1e-12
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 @given(cells(), st.data(), st.lists(st.floats(-3e-4, 3e-4), min_size=12, max_size=12))
 def test_the_axes_pose_and_offset_reproduce_the_axes(model, data, departure):
     axes = inverse_kinematics(model, data.draw(poses_near(model))) + np.array(departure)
@@ -52,7 +52,7 @@ def layouts(draw, count: int):
     return ring + np.array(draw(st.lists(st.tuples(unit, unit, unit), min_size=count, max_size=count)))
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(st.integers(4, 9).flatmap(layouts), vectors, vectors, st.integers(0, 2**31))
 def test_the_fit_recovers_the_pose_within_its_reported_uncertainty(targets, position, angles, seed):
     rng = np.random.default_rng(seed)
@@ -68,7 +68,7 @@ def test_the_fit_recovers_the_pose_within_its_reported_uncertainty(targets, posi
     np.testing.assert_allclose(fit.covariance, covariance(fit.pose, targets, sigma), rtol=1e-9)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 @given(st.integers(5, 9).flatmap(layouts), st.integers(0, 2**31))
 def test_a_displaced_target_is_rejected_and_the_rest_fit(targets, seed):
     rng = np.random.default_rng(seed)

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 import ruckig
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import cumulative_trapezoid
 
@@ -83,7 +83,7 @@ def reference(trajectory, ramp, t):
     return state.position, state.velocity * kappa, state.acceleration * kappa**2 + state.velocity * kappa_dot
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=15)
 @given(st.floats(0.3, 7.5))
 def test_designed_stop_keeps_every_axis_within_the_e_stop_limits_and_the_part_rigid(trajectories, stop_after):
     model, _, held = trajectories
@@ -100,7 +100,7 @@ def test_designed_stop_keeps_every_axis_within_the_e_stop_limits_and_the_part_ri
     assert max(np.abs(v).max() for _, v, _ in final) < 1e-12
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=15)
 @given(st.floats(0.3, 7.5))
 def test_designed_stop_is_close_to_the_shortest_any_axis_allows(trajectories, stop_after):
     """No stop can be shorter than the slowest single axis' own jerk-limited stop; the path-consistent one is within
@@ -122,7 +122,7 @@ def test_designed_stop_is_close_to_the_shortest_any_axis_allows(trajectories, st
     assert ramp.duration <= (1.0 + 2 * DESIGN_MARGIN if cruising else 2.2) * shortest + 0.003  # at rest: ~2 ms
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=15)
 @given(st.floats(0.3, 7.5))
 def test_a_tightened_stop_stays_within_the_limits_and_is_never_longer(trajectories, stop_after):
     """A fault's stop (STOP_TIGHTENING steps) is checked like the one-pass design, and never longer; where the
@@ -145,7 +145,7 @@ def test_a_tightened_stop_stays_within_the_limits_and_is_never_longer(trajectori
     assert ramp.duration <= 1.05 * shortest + 0.003  # at rest: ~2 ms
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=15)
 @given(merges(), st.floats(0.02, 0.98))
 def test_a_faults_stop_on_a_random_cell_is_within_the_limits_and_5_percent_of_the_bound(merge, fraction):
     """Random layouts, inertias, slider masses, nominal poses and targets, stopped anywhere: every axis within
@@ -169,7 +169,7 @@ def test_a_faults_stop_on_a_random_cell_is_within_the_limits_and_5_percent_of_th
     assert np.abs(final).max() < 1e-12
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(st.floats(1.0, 20.0), st.floats(20.0, 500.0), st.floats(-0.8, 1.0))
 def test_a_ramp_with_trajectory_acceleration_stops_its_virtual_axis_as_fast_as_it_can(deceleration, jerk, share):
     """The virtual axis p(u) = u + c u^2 / 2 on the ramp's clock makes exactly the shortest stop from (1, c) within
@@ -203,7 +203,7 @@ def test_ramp_is_continuous_and_ends_at_its_standstill():
     np.testing.assert_allclose(np.gradient(tau, t), kappa, atol=1e-3)
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30)
 @given(st.floats(0.0, 0.02), st.floats(1.0, 20.0), st.floats(20.0, 500.0), st.floats(-0.4, 0.4))
 def test_a_late_driver_joins_without_a_jump_and_stands_still_at_the_same_point(lateness, deceleration, jerk, share):
     ramp = stop_ramp_or_skip(10.0, deceleration, jerk, share * deceleration)
@@ -288,7 +288,7 @@ def test_an_authority_that_ran_out_before_the_motion_start_is_renewed():
     assert not late.extend(StopRamp(10.6, 5.0, 100.0), 10.4, motion_start=10.0)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(st.floats(1e-4, 2.0), st.floats(0.01, 20.0), st.floats(0.1, 500.0))
 def test_the_closed_form_stop_from_constant_speed_is_ruckigs(velocity, deceleration, jerk):
     """velocity_stop from (v, 0): the closed form (jerk -J, 0, +J) takes ruckig's time and ends at rest."""

@@ -25,7 +25,7 @@ def warped_path(merge) -> tuple:
     return model, path
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=10)
 @given(LARGE_ROTATIONS)
 def test_the_warped_scaling_is_rest_to_rest_and_its_derivatives_are_those_of_s(merge):
     model, path = warped_path(merge)
@@ -46,7 +46,7 @@ def test_the_warped_scaling_is_rest_to_rest_and_its_derivatives_are_those_of_s(m
     assert np.abs(jerk - sddd[1:-1])[smooth].max() <= 1e-4 * np.abs(sddd).max()
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=10)
 @given(LARGE_ROTATIONS)
 def test_large_rotations_are_verified_and_not_slower_than_the_plain_s_curve(merge):
     model, path = warped_path(merge)

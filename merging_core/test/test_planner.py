@@ -21,7 +21,7 @@ offsets = st.tuples(st.floats(0.001, 0.03), st.floats(-0.03, 0.03), st.floats(-0
 angles = st.tuples(*[st.floats(-0.008, 0.008)] * 3)
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30)
 @given(st.floats(0.1, 100.0))
 def test_quintic_boundary_conditions(duration):
     scaling = QuinticScaling(duration)
@@ -35,7 +35,7 @@ def test_quintic_boundary_conditions(duration):
     assert abs(np.abs(u3).max() - QuinticScaling.PEAK_THIRD) < 1e-9
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(st.floats(0.01, 5.0), st.floats(0.01, 5.0), st.floats(0.01, 50.0))
 def test_s_curve_is_time_optimal_like_ruckig(v, a, j):
     scaling = SCurveScaling(v, a, j)
@@ -64,7 +64,7 @@ def test_closed_form_quintic_duration_equals_bisection(model, small_correction, 
         assert bisect_quintic_duration(model, bounds) == pytest.approx(closed, rel=1e-6)
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=12)
 @given(offsets, angles, st.sampled_from(["quintic", "time_optimal"]))
 def test_shared_time_scaling_keeps_the_part_rigid(model, offset, angle, profile):
     initial = Pose.from_xyz_angles(offset, angle)

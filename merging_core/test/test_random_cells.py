@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from merging_core.dynamics import ball_joint_forces, null_space_projector, structure_matrix
@@ -15,7 +15,7 @@ from merging_core.shortest_scaling import FORCE_GRID
 from merging_core.system_model import ConfigError, model_from_dict
 from tests.cells import merges, with_force_limits
 
-SETTINGS = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=12)
 
 
 @SETTINGS
@@ -38,7 +38,7 @@ def test_ball_joint_forces_obey_newton_euler_and_carry_no_internal_force(merge):
         assert np.abs(internal).max() < 1e-6
 
 
-@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=4)
 @given(merges(angle=0.2, stroke=2.0))
 def test_large_rotations_plan_and_verify_on_random_cells(merge):
     """Tens of degrees between start and target (rotation vectors up to 0.35 rad apart), and through theta = 0 of
@@ -62,7 +62,7 @@ def test_an_inertia_no_rigid_body_has_is_refused(config_path):
         model_from_dict(data)
 
 
-@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=8)
 @given(merges(angle=0.2, stroke=2.0), st.floats(1e-3, 20.0))
 def test_force_limits_close_to_the_static_load_plan_verified_or_are_refused(merge, steps):
     """Force limits above the largest static load at the planner's force samples by `steps` times the largest

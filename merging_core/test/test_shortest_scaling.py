@@ -23,7 +23,7 @@ def duration(model, initial: Pose, target: Pose, profile: str) -> float:
     return plan_merge(model, MergeSpec(initial, target, profile=profile)).plan.duration
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=12)
 @given(merges(), st.sampled_from([None, 0.002, 0.02, 0.2]))
 def test_time_optimal_is_never_slower_than_the_quintic(merge, headroom):
     model, initial, target = merge

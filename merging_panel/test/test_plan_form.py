@@ -42,7 +42,7 @@ def test_a_bad_field_is_named_with_its_value(field, value, text):
     assert raised.value.field == field and text in raised.value.message
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=50)
 @given(
     st.lists(st.floats(-500.0, 500.0), min_size=3, max_size=3),
     st.floats(-179.0, 179.0), st.floats(0.5, 179.0), st.floats(-179.0, 179.0),

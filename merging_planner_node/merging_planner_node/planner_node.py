@@ -94,7 +94,7 @@ class PlannerNode(GracefulNode):
         self.model = load_model(parameters.system_file)
         self.start_delay = float(parameters.start_delay)
         self.point_period = float(parameters.point_period)
-        self._measured_pose, self._measured_time = None, 0.0
+        self._part_pose: PoseStamped | None = None  # the newest /part/pose, replaced whole: pose and stamp agree
         # One merge at a time: an execution is refused with BUSY while one is planned or has not ended.
         self._schedule_lock = threading.Lock()
         self._planning_execution = False
@@ -155,7 +155,7 @@ class PlannerNode(GracefulNode):
         )
 
     def _on_part_pose(self, msg: PoseStamped) -> None:
-        self._measured_pose, self._measured_time = msg.pose, seconds(msg.header.stamp)
+        self._part_pose = msg
 
     def _on_plan_merge(self, request: PlanMerge.Request, response: PlanMerge.Response) -> PlanMerge.Response:
         with self._callback_in_flight():
@@ -208,13 +208,14 @@ class PlannerNode(GracefulNode):
             if start is not None:
                 initial, offset = start
             elif merge.use_measured_pose:
-                self._wait(lambda: self._measured_pose is not None, CONNECT_WAIT)
-                if self._measured_pose is None:
+                self._wait(lambda: self._part_pose is not None, CONNECT_WAIT)
+                measured = self._part_pose
+                if measured is None:
                     raise PlanningError(
                         ErrorCode.NO_MEASURED_POSE,
                         f"use_measured_pose is set but no /part/pose received within {CONNECT_WAIT:.0f} s",
                     )
-                initial = pose_from_msg(self._measured_pose, "measured part pose")
+                initial = pose_from_msg(measured.pose, "measured part pose")
             else:
                 initial = pose_from_msg(merge.initial_pose, "initial_pose")
             if merge.execute:
@@ -311,10 +312,10 @@ class PlannerNode(GracefulNode):
             return result
         if not self._follow(goal_handle, execution):
             return self._shutting_down(goal_handle, result)
-        measured = self._measured()
-        result.final_pose = self._measured_pose or PoseMsg()
+        part_pose = self._part_pose
+        result.final_pose = part_pose.pose if part_pose is not None else PoseMsg()
         result.error_code, result.error_string, result.position_error, result.orientation_error = execution.outcome(
-            measured
+            self._measured(part_pose)
         )
         result.peak_internal_force = execution.peak_internal_force
         succeeded = result.error_code == ExecuteMerge.Result.SUCCESSFUL
@@ -487,13 +488,16 @@ class PlannerNode(GracefulNode):
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _measured(self) -> Pose | None:
-        return None if self._measured_pose is None else pose_from_msg(self._measured_pose, PART_POSE_TOPIC)
+    @staticmethod
+    def _measured(part_pose: PoseStamped | None) -> Pose | None:
+        return None if part_pose is None else pose_from_msg(part_pose.pose, PART_POSE_TOPIC)
 
     def _feedback(self, execution: MergeExecution) -> ExecuteMerge.Feedback:
         feedback = ExecuteMerge.Feedback()
         feedback.header.stamp = self.get_clock().now().to_msg()
-        feedback.status = execution.status(self._now(), self._measured(), self._measured_time)
+        part_pose = self._part_pose  # one message: the pose is compared with the plan at its own stamp
+        measured_time = seconds(part_pose.header.stamp) if part_pose is not None else 0.0
+        feedback.status = execution.status(self._now(), self._measured(part_pose), measured_time)
         feedback.status.header.stamp = feedback.header.stamp
         execution.joint_feedback(feedback, list(self._joint_states))
         return feedback

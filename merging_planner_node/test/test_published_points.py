@@ -1,7 +1,7 @@
 """The points the planner publishes, read as a driver reads them and interpolated as it does, on random cells."""
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from merging_core.kinematics import inverse_kinematics
@@ -16,7 +16,7 @@ def published_times(times: np.ndarray) -> np.ndarray:
     return np.array([seconds(duration_msg(float(t))) for t in times])
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=12)
 @given(merges(), st.sampled_from(["time_optimal", "quintic"]))
 def test_the_published_points_as_a_driver_interpolates_them_stay_within_the_limits(merge, profile):
     model, initial, target = merge

@@ -9,7 +9,7 @@ from merging_sim.calibration import calibrated_cell
 from tests.cells import cells
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 @given(cells(), st.floats(1e-5, 1e-3), st.integers(0, 2**31))
 def test_the_true_cell_keeps_the_axis_zeros_of_the_nominal_one_plus_the_base_errors(model, error, seed):
     true = calibrated_cell(model, error, seed)

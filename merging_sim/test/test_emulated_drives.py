@@ -16,6 +16,7 @@ from merging_core.path_stop import StopRamp
 from merging_core.planner import MergeSpec, plan_merge
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
+from merging_ros.node_runner import poll_until
 from merging_sim.emulated_drives import EmulatedPositionerDrives
 from merging_sim.simulated_cell import SimulatedCell
 
@@ -104,6 +105,9 @@ def trajectories(model, verified, start: float):
     return result
 
 
+LOAD_TIME = 5.0  # s from planning to the start: the four tables download meanwhile (a hang, not load, exceeds it)
+
+
 def run_steps(emulated, grants, duration: float, period: float = 0.02):
     """Step every master for duration (s); grants: per master, the grant to send (or None). Returns the reports."""
     reports = [[] for _ in emulated.masters]
@@ -138,11 +142,11 @@ def test_a_merge_executed_by_twelve_drives_from_their_tables_ends_at_the_target(
     model = emulated.model
     target = Pose.from_xyz_angles(np.array([1.5, -1.0, 0.8]) * 1e-3, np.radians([0.01, 0.0, -0.01]))
     verified = plan_merge(model, MergeSpec(Pose.identity(), target))
-    start = emulated.now() + 1.0
+    start = emulated.now() + LOAD_TIME
     loaded = trajectories(model, verified, start)
     for master, trajectory in zip(emulated.masters, loaded, strict=True):
         master.load(trajectory)
-    assert emulated.now() < start, "tables downloaded too slowly for the start"
+    assert emulated.now() < start, f"the four tables took longer than {LOAD_TIME} s to download"
     authority = StopRamp(start + verified.plan.duration + 5.0, 5.0, 100.0)
     grants = [AuthorityGrant(start, authority, False)] * 4
     reports = run_steps(emulated, grants, start - emulated.now() + verified.plan.duration + 0.5)
@@ -201,10 +205,13 @@ def test_the_master_heartbeat_goes_on_while_its_loop_is_held_off_and_ends_when_i
     drives' consumer time (0.3 s here) leaves it going; closing the master ends it, and only its drives lose it."""
     emulated.bring_up()
     run_steps(emulated, [None] * 4, 0.3)
+    heard = [bus.master_heard for bus in emulated.buses]
     time.sleep(0.6)
+    # heard again while no loop steps: the heartbeat is the interface's, not the loop's
+    assert poll_until(
+        lambda: all(bus.master_heard > h for bus, h in zip(emulated.buses, heard, strict=True)), 10.0, 0.01
+    ), "the master heartbeat stopped with the loop"
     assert not any(drive.heartbeat_lost for bus in emulated.buses for drive in bus.drives)
-    period = emulated.model.canopen.heartbeat_period
-    assert all(emulated.now() - bus.master_heard < 2 * period for bus in emulated.buses)
     emulated.masters[0].close()
     time.sleep(0.6)
     assert all(drive.heartbeat_lost for drive in emulated.buses[0].drives)

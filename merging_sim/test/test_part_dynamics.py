@@ -1,5 +1,5 @@
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
@@ -9,7 +9,7 @@ from merging_sim.part_dynamics import CompliantPart
 from tests.cells import cells, poses_near
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25)
 @given(st.data())
 def test_a_synchronous_cell_at_rest_holds_the_part_with_no_internal_force(data):
     """Tips exactly at the ball joints of the part's pose, on a cell with unequal slider masses and no symmetry:
@@ -53,7 +53,7 @@ def reference_step(model, part, tips, tip_velocities, step):
     return position, rotation, velocity, angular_velocity, total / len(tips)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25)
 @given(st.data())
 def test_the_compiled_sub_steps_are_the_semi_implicit_euler_step(data):
     """On random cells, poses and tip motions (tips up to 0.2 mm off the joints, moving at up to 10 mm/s), the

@@ -3,7 +3,7 @@ inertia tensors, rotated nominal poses): Newton holds for the published forces, 
 part rigidly along the plan with next to no internal force."""
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 
 from merging_core.dynamics import axis_forces
 from merging_core.joint_trajectory import AxisState, ReceivedTrajectory, accept_trajectory
@@ -48,7 +48,7 @@ def execute(model, initial, target, tail: float = 0.5):
     return verified, rows, cell
 
 
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@settings(max_examples=6)
 @given(merges())
 def test_published_forces_obey_newton_and_the_part_follows_the_plan_rigidly(merge):
     model, initial, target = merge
