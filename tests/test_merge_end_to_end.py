@@ -44,6 +44,7 @@ EXPECTED_TOPICS = {"/part/pose", "/part/ball_joint_forces", "/plan_merge/events"
         "drive/state",
         "controller_state",
         "driver_status",
+        "ball_joint_wrench",
     )
 }
 DIAGNOSTICS_GAP = 5  # periods
@@ -161,6 +162,43 @@ def test_the_bag_shows_the_cell_in_3d_and_every_node_reports_its_diagnostics(mer
         assert gaps.max() <= DIAGNOSTICS_GAP * PERIOD_NS * 1e-9, (name, gaps.max())
     report = (bag / "report.md").read_text()
     assert "## Diagnostics" in report and all(f"| {name} |" in report for name in components)
+
+
+def test_each_ball_joint_force_is_recorded_as_a_standard_wrench_stamped(merge_run):
+    """rosbags (Jazzy's own geometry_msgs/WrenchStamped) and mcap-ros2 read each positioner's ball_joint_wrench: in
+    its ball joint's frame (the part's axes), no torque, the same force as BallJointForces at the same stamp."""
+    _, bag = merge_run
+    names = [p.name for p in load_model(default_model_path()).positioners]
+    world, attitude, wrenches = {}, {}, {}
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        for connection, _, raw in reader.messages():
+            if connection.topic.endswith("/ball_joint_wrench"):
+                assert connection.msgtype == "geometry_msgs/msg/WrenchStamped"
+                msg = reader.deserialize(raw, connection.msgtype)
+                name = connection.topic.split("/")[1]
+                assert msg.header.frame_id == f"{name}_ball_joint"
+                assert (msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z) == (0.0, 0.0, 0.0)
+                stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+                wrenches[(name, stamp)] = [msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z]
+            elif connection.topic in ("/part/ball_joint_forces", "/part/pose"):
+                msg = reader.deserialize(raw, connection.msgtype)
+                stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+                if connection.topic == "/part/pose":
+                    q = msg.pose.orientation
+                    attitude[stamp] = Rotation.from_quat([q.x, q.y, q.z, q.w])
+                else:
+                    world[stamp] = {n: [f.x, f.y, f.z] for n, f in zip(msg.positioners, msg.force, strict=True)}
+    assert {name for name, _ in wrenches} == set(names)
+    both = [(name, stamp) for name, stamp in wrenches if stamp in world and stamp in attitude]
+    assert len(both) > 0.9 * len(wrenches) > 1000
+    for name, stamp in both:
+        expected = attitude[stamp].inv().apply(world[stamp][name])
+        np.testing.assert_allclose(wrenches[(name, stamp)], expected, rtol=0, atol=1e-9)
+    with next(bag.glob("*.mcap")).open("rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        decoded = [m for _, c, _, m in reader.iter_decoded_messages(topics=["/positioner_1/ball_joint_wrench"])]
+    assert len(decoded) == sum(1 for name, _ in wrenches if name == "positioner_1")
+    assert decoded[0].header.frame_id == "positioner_1_ball_joint"
 
 
 def test_bag_is_read_by_mcap_ros2_and_the_motion_is_right(merge_run):

@@ -168,11 +168,15 @@ def test_preview_then_execute_ends_at_the_target_and_the_page_says_so(cell, page
     shot(page, "merged")
 
 
-def test_stop_during_a_merge_ends_in_a_coordinated_stop_shown_on_the_page(cell, page):
+def test_stop_without_the_token_ends_a_merge_in_a_coordinated_stop_shown_on_the_page(cell, page):
+    """Anyone who sees the page may stop the cell: the operator starts the merge, a viewer (no token) stops it."""
+    page.fill("#token", TOKEN)
     preview(page, "20,-15,10,0,0,0")
     page.once("dialog", lambda dialog: dialog.accept())
     page.click("#execute")
     expect(page.locator("#pos-positioner_1 .state")).to_have_text("FOLLOWING", timeout=10_000)
+    page.fill("#token", "")
+    expect(page.locator("#role")).to_have_text("role: viewer", timeout=10_000)
     page.wait_for_timeout(1500)
     page.click("#stop")
     banner = page.locator("#stop-banner")
@@ -195,6 +199,6 @@ def test_every_command_is_recorded_with_its_origin(cell, page):
     operator, viewer = "merging-panel client 127.0.0.1 (operator)", "merging-panel client 127.0.0.1 (viewer)"
     assert ("preview", True, viewer) in sent
     assert ("execute", False, viewer) in sent
-    assert ("execute", True, operator) in sent and ("stop", True, operator) in sent
+    assert ("execute", True, operator) in sent and ("stop", True, viewer) in sent
     refused = next(c for c in commands if c.command == "preview" and c.outcome.startswith("OUT_OF_STROKE"))
     assert "target 900,0,0,0,0,0" in refused.detail

@@ -13,7 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from merging_core.pose import parse_mm_zxz_deg
+from merging_core.cli_arguments import add_pose_format_options, attach_signed_values, pose_reader
+from merging_core.errors import PlanningError
+from merging_core.human_pose import fields
 from merging_core.system_model import default_model_path, load_model
 from merging_panel import DEFAULT_PORT as PANEL_PORT
 from merging_ros.dds_environment import dds_environment
@@ -25,15 +27,20 @@ from .processes import System
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="merging-bringup", description=__doc__)
     parser.add_argument("--config", default=str(default_model_path()), help="system YAML")
-    parser.add_argument("--part-pose", default="20,-15,10,0,0,0", help="initial part pose X,Y,Z mm,PSI,THETA,PHI deg")
+    parser.add_argument("--part-pose", default="20,-15,10,0,0,0", help=f"initial part pose {fields()}")
+    add_pose_format_options(parser, si=False)
     parser.add_argument("--bags", default="bags", type=Path, help="folder for the recorded bag")
     parser.add_argument("--panel", action="store_true", help="start the operator panel (merging-panel) with the cell")
     parser.add_argument("--panel-port", type=int, default=PANEL_PORT, help="its port on 127.0.0.1")
     parser.add_argument("--token-file", type=Path, help="the panel's operator token file (Execute and Stop need it)")
-    args = parser.parse_args(argv)
+    args = parser.parse_args(attach_signed_values(sys.argv[1:] if argv is None else argv))
     os.environ.update(dds_environment(os.environ))
     model = load_model(args.config)
-    initial = parse_mm_zxz_deg(args.part_pose, "--part-pose")
+    try:
+        initial = pose_reader(args)(args.part_pose, "--part-pose")
+    except PlanningError as error:
+        print(f"merging-bringup: {error.message}", file=sys.stderr)
+        return 2
     run = datetime.utcnow().strftime("merge_%Y%m%d_%H%M%S")
     log_dir = args.bags.resolve() / f"{run}_logs"
     log_dir.mkdir(parents=True)

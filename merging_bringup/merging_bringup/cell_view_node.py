@@ -19,15 +19,17 @@ from merging_ros.parameters import NodeParameter, declare_parameters
 from merging_ros.topics import (
     CELL_MARKERS_TOPIC,
     JOINT_STATES_TOPIC,
+    PART_FRAME,
     PART_POSE_TOPIC,
     STATE_QOS,
     TF_STATIC_TOPIC,
     TF_TOPIC,
+    WORLD_FRAME,
+    frame_of,
     positioner_topic,
 )
 from tf2_msgs.msg import TFMessage
 
-WORLD, PART = "world", "part"
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 MARKER_PERIOD = 1.0  # s: markers are frame-locked, they follow /tf between publications
 BALL_JOINT_DIAMETER = 0.2  # m, drawn
@@ -47,11 +49,6 @@ def part_outline(model) -> tuple[np.ndarray, np.ndarray]:
     low, high = joints.min(axis=0) - OUTLINE_MARGIN, joints.max(axis=0) + OUTLINE_MARGIN
     low[2], high[2] = joints[:, 2].min(), max(-joints[:, 2].min(), joints[:, 2].max())
     return (low + high) / 2, high - low
-
-
-def frame_of(positioner: str, what: str) -> str:
-    """<positioner>_tip or <positioner>_ball_joint."""
-    return f"{positioner}_{what}"
 
 
 def transform(stamp, parent: str, child: str, translation, quaternion=(0.0, 0.0, 0.0, 1.0)) -> TransformStamped:
@@ -97,7 +94,7 @@ class CellViewNode(Node):
     def _publish_static(self) -> None:
         stamp = self.get_clock().now().to_msg()
         transforms = [
-            transform(stamp, PART, frame_of(p.name, "ball_joint"), p.ball_joint) for p in self.model.positioners
+            transform(stamp, PART_FRAME, frame_of(p.name, "ball_joint"), p.ball_joint) for p in self.model.positioners
         ]
         self.static_publisher.publish(TFMessage(transforms=transforms))
 
@@ -107,24 +104,24 @@ class CellViewNode(Node):
         if self.part_pose is not None:
             p, q = self.part_pose.pose.position, self.part_pose.pose.orientation
             transforms.append(
-                transform(self.part_pose.header.stamp, WORLD, PART, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
+                transform(self.part_pose.header.stamp, WORLD_FRAME, PART_FRAME, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
             )
         for index, name in enumerate(self.names):
             state = self.axis_positions.get(name)
             if state is not None and len(state.position) == 3:
                 tip = self.model.axis_bases[index] + np.asarray(state.position)
-                transforms.append(transform(state.header.stamp, WORLD, frame_of(name, "tip"), tip))
+                transforms.append(transform(state.header.stamp, WORLD_FRAME, frame_of(name, "tip"), tip))
         if transforms:
             self.tf_publisher.publish(TFMessage(transforms=transforms))
 
     def _publish_markers(self) -> None:
         stamp = self.get_clock().now().to_msg()
         centre, size = part_outline(self.model)
-        markers = [self._marker(0, "part", PART, Marker.CUBE, centre, size, (0.6, 0.7, 0.9, 0.35), stamp)]
+        markers = [self._marker(0, "part", PART_FRAME, Marker.CUBE, centre, size, (0.6, 0.7, 0.9, 0.35), stamp)]
         for k, p in enumerate(self.model.positioners):
             ball = (BALL_JOINT_DIAMETER,) * 3
             markers.append(
-                self._marker(k, "ball_joints", PART, Marker.SPHERE, p.ball_joint, ball, (0.9, 0.3, 0.2, 1.0), stamp)
+                self._marker(k, "ball_joints", PART_FRAME, Marker.SPHERE, p.ball_joint, ball, (0.9, 0.3, 0.2, 1.0), stamp)
             )
             column_centre = (0.0, 0.0, -COLUMN[2] / 2 - BALL_JOINT_DIAMETER / 2)
             markers.append(

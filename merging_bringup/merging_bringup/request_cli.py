@@ -1,8 +1,9 @@
 """merging-request: ask the running cell's planner for a merge and print the plan; with --execute, execute it
 through /execute_merge and show its progress.
 
-Poses: position in mm and the paper's ZXZ Euler angles PSI,THETA,PHI in degrees (R = Rz(psi) Rx(theta) Rz(phi)),
-or with --si position in m and a unit quaternion QX,QY,QZ,QW. Without --initial the measured part pose is used.
+Poses: position in mm and the rotations RX,RY,RZ in degrees about the fixed axes x, then y, then z (the paper's
+ZXZ angles PSI,THETA,PHI with --angles zxz), or with --si position in m and a unit quaternion QX,QY,QZ,QW. Without
+--initial the measured part pose is used.
 """
 
 from __future__ import annotations
@@ -13,10 +14,16 @@ import time
 
 import numpy as np
 
-from merging_core.cli_arguments import attach_signed_values, docking_axis
+from merging_core.cli_arguments import (
+    add_pose_format_options,
+    attach_signed_values,
+    docking_axis,
+    pose_help,
+    pose_reader,
+)
 from merging_core.errors import PlanningError
 from merging_core.plan_export import AXIS_TABLE_FIELDS, axis_table
-from merging_core.pose import Pose, parse_mm_zxz_deg, parse_si_quaternion
+from merging_core.pose import Pose
 from merging_core.system_model import ConfigError, default_model_path, load_model
 from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import MergeRequest
@@ -29,7 +36,7 @@ from .merge_client import MergeClient, progress_line
 
 def build_request(args) -> PlanMerge.Request:
     """The request of the arguments (plan only: an execution goes through /execute_merge)."""
-    parse = parse_si_quaternion if args.si else parse_mm_zxz_deg
+    parse = pose_reader(args)
     request = PlanMerge.Request()
     merge = request.request
     merge.use_measured_pose = args.initial is None
@@ -62,11 +69,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="merging-request", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--initial", help="X,Y,Z mm,PSI,THETA,PHI deg (default: the measured part pose)")
-    parser.add_argument("--target", help="X,Y,Z mm,PSI,THETA,PHI deg (default: the cell's nominal pose)")
+    parser.add_argument("--initial", help=pose_help("the measured part pose"))
+    parser.add_argument("--target", help=pose_help("the cell's nominal pose"))
     parser.add_argument("--config", default=str(default_model_path()), help="the cell's system YAML")
     parser.add_argument("--namespace", default="/", help="the cell's namespace (default /)")
-    parser.add_argument("--si", action="store_true", help="poses are X,Y,Z m,QX,QY,QZ,QW")
+    add_pose_format_options(parser)
     parser.add_argument("--profile", default=MergeRequest.PROFILE_TIME_OPTIMAL, choices=["quintic", "time_optimal"])
     parser.add_argument("--duration", type=float, default=0.0, help="alignment duration in s (0 = shortest)")
     parser.add_argument("--standoff", type=float, default=0.0, help="docking standoff in mm (0 = single phase)")

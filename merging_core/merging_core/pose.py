@@ -1,12 +1,12 @@
 """Part pose: CoM position in the world frame (m) and attitude (scipy Rotation, part frame -> world frame).
 
-The paper's S = (p, ZXZ Euler psi, theta, phi) with R = Rz(psi) Rx(theta) Rz(phi) is offered at the edges only:
-ZXZ is singular at theta = 0, the operating point of alignment, so nothing is interpolated in it.
+The paper's S = (p, ZXZ Euler psi, theta, phi) with R = Rz(psi) Rx(theta) Rz(phi) is kept for the paper's own
+forms (merging_core.reference): ZXZ is singular at theta = 0, the operating point of alignment, so nothing is
+interpolated in it. The human edges read and write poses through merging_core.human_pose.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,27 +69,3 @@ class Pose:
         """(position error m, geodesic attitude error rad)."""
         angle = (self.rotation.inv() * other.rotation).magnitude()
         return float(np.linalg.norm(self.position - other.position)), float(angle)
-
-
-def _parse_numbers(text: str, name: str, fields: str) -> list[float]:
-    """Comma-separated finite numbers, as many as fields names (e.g. 'X,Y,Z (mm),PSI,THETA,PHI (deg)')."""
-    count = fields.count(",") + 1
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        values = []
-    if len(values) != count or not all(math.isfinite(v) for v in values):
-        raise PlanningError(ErrorCode.INVALID_POSE, f"{name}: expected {count} finite numbers {fields}, got {text!r}")
-    return values
-
-
-def parse_mm_zxz_deg(text: str, name: str) -> Pose:
-    """'X,Y,Z,PSI,THETA,PHI' with position in mm and ZXZ angles in degrees (human-facing edge)."""
-    values = _parse_numbers(text, name, "X,Y,Z (mm),PSI,THETA,PHI (deg)")
-    return Pose.from_zxz(np.array(values[:3]) * 1e-3, *np.radians(values[3:]))
-
-
-def parse_si_quaternion(text: str, name: str) -> Pose:
-    """'X,Y,Z,QX,QY,QZ,QW' with position in m and a unit quaternion."""
-    values = _parse_numbers(text, name, "X,Y,Z (m),QX,QY,QZ,QW")
-    return Pose.from_position_quaternion(values[:3], values[3:], name)

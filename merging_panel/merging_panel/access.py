@@ -1,5 +1,6 @@
-"""Who may command the cell from the panel, ROS-free: with a token file, Execute and Stop need the operator token
-(viewers stay read-only); without one, everyone who reaches the page (localhost unless --host says otherwise)."""
+"""Who may command the cell from the panel, ROS-free: with a token file, motion (Execute) needs the operator token
+and viewers may only stop it (anyone who sees something wrong must be able to: ISO 13850's principle for a stop);
+without one, everyone who reaches the page (localhost unless --host says otherwise) is an operator."""
 
 from __future__ import annotations
 

@@ -25,6 +25,7 @@ from rclpy.serialization import deserialize_message
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
+from merging_core.human_pose import pose_text
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.action import ExecuteMerge
@@ -49,7 +50,7 @@ from merging_ros.topics import (
 
 from . import DEFAULT_PORT
 from .access import Access
-from .plan_form import MergeForm, pose_text
+from .plan_form import MergeForm
 from .plan_summary import plan_summary
 from .web_server import WebServer
 
@@ -249,11 +250,9 @@ class PanelNode(Node):
         handle.get_result_async().add_done_callback(self._on_result)
         return 200, {"message": "executing"}
 
-    def stop_motion(self, origin: str, token: str | None) -> tuple[int, dict]:
-        """A coordinated stop of whatever moves: a stop request to the drivers, and the panel's goal cancelled."""
-        if not self.access.may_command(token):
-            self.record(origin, OperatorCommand.STOP, "", False, "refused: no operator token")
-            return 403, {"message": "Stop needs the operator token (this panel is read-only without it)"}
+    def stop_motion(self, origin: str) -> tuple[int, dict]:
+        """A coordinated stop of whatever moves, for anyone who sees the page (only motion needs the operator token):
+        a stop request to the drivers, and the panel's goal cancelled; recorded with its origin and role."""
         request = PathStop(origin=self.get_fully_qualified_name(), reason=f"operator stop from the panel ({origin})")
         request.header.stamp = self.get_clock().now().to_msg()
         self.stop_publisher.publish(request)

@@ -5,14 +5,14 @@ from __future__ import annotations
 
 import argparse
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from merging_core.cli_arguments import docking_axis
 from merging_core.errors import ErrorCode, PlanningError
-from merging_core.pose import Pose, parse_mm_zxz_deg
+from merging_core.human_pose import fields, parse_pose, pose_text
+from merging_core.pose import Pose
 
 MEASURED = "measured"  # the start field's value for "from the measured part pose"
 PROFILES = ("time_optimal", "quintic")
@@ -51,22 +51,13 @@ class MergeForm:
     def describe(self) -> str:
         """The request in the panel's units, as recorded with the command."""
         start = MEASURED if self.initial is None else pose_text(self.initial)
-        text = f"start {start}; target {pose_text(self.target)} (X,Y,Z mm,PSI,THETA,PHI deg); {self.profile}"
+        text = f"start {start}; target {pose_text(self.target)} ({fields()}); {self.profile}"
         if self.duration > 0.0:
             text += f"; alignment {self.duration:g} s"
         if self.standoff > 0.0:
             axis = ",".join(f"{v:g}" for v in self.docking_axis)
             text += f"; docking {self.standoff * 1e3:g} mm along {axis} at {self.creep_speed * 1e3:g} mm/s"
         return text
-
-
-def pose_text(pose: Pose) -> str:
-    """X,Y,Z mm,PSI,THETA,PHI deg to 1e-6 (the paper's ZXZ angles; at theta = 0 psi and phi share one rotation)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # scipy's gimbal-lock warning at theta = 0, where any split is right
-        angles = np.degrees(pose.rotation.as_euler("ZXZ"))
-    values = [*(pose.position * 1e3), *angles]
-    return ",".join(f"{v:.6f}".rstrip("0").rstrip(".") if abs(v) >= 5e-7 else "0" for v in values)
 
 
 def _number(form: dict, field: str, low: float = -math.inf) -> float:
@@ -82,7 +73,7 @@ def _number(form: dict, field: str, low: float = -math.inf) -> float:
 
 def _pose(form: dict, field: str) -> Pose:
     try:
-        return parse_mm_zxz_deg(str(form.get(field, "")).strip(), field)
+        return parse_pose(str(form.get(field, "")).strip(), field)
     except PlanningError as error:
         raise FormError(field, error.message) from None
 

@@ -156,6 +156,5 @@ class WebServer:
         return web.json_response(answer, status=status)
 
     async def _stop(self, request: web.Request) -> web.Response:
-        token = self._token(request)
-        status, answer = self.node.stop_motion(origin_of(request, self.node.access.role(token)), token)
+        status, answer = self.node.stop_motion(origin_of(request, self.node.access.role(self._token(request))))
         return web.json_response(answer, status=status)

@@ -1,11 +1,8 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from merging_panel.plan_form import FormError, field_of, parse_form, pose_text
+from merging_panel.plan_form import FormError, field_of, parse_form
 
 from merging_core.errors import ErrorCode
-from merging_core.pose import parse_mm_zxz_deg
 
 DEFAULTS = {"start": "measured", "target": "0,0,0,0,0,0", "profile": "time_optimal", "duration": "0",
             "standoff": "0", "docking_axis": "x", "creep_speed": "1"}  # fmt: skip
@@ -42,21 +39,11 @@ def test_a_bad_field_is_named_with_its_value(field, value, text):
     assert raised.value.field == field and text in raised.value.message
 
 
-@settings(max_examples=50)
-@given(
-    st.lists(st.floats(-500.0, 500.0), min_size=3, max_size=3),
-    st.floats(-179.0, 179.0), st.floats(0.5, 179.0), st.floats(-179.0, 179.0),
-)  # fmt: skip
-def test_a_pose_shown_in_the_form_reads_back_as_the_same_pose(position, psi, theta, phi):
-    pose = parse_mm_zxz_deg(",".join(str(v) for v in [*position, psi, theta, phi]), "target")
-    again = parse_mm_zxz_deg(pose_text(pose), "target")
-    distance, angle = pose.distance_to(again)
-    assert distance < 1e-8 and angle < 1e-7
-
-
-def test_a_pose_at_theta_zero_reads_back_too():
-    pose = parse_mm_zxz_deg("1,2,3,10,0,5", "target")
-    assert pose.distance_to(parse_mm_zxz_deg(pose_text(pose), "target"))[1] < 1e-7
+def test_the_form_reads_rx_ry_rz_and_shows_them_back():
+    """The panel's convention is the command lines': a 0.3 deg rotation about x is 0,0,0,0.3,0,0."""
+    form = parse_form({**DEFAULTS, "target": "1,2,3,0.3,0,0"})
+    np.testing.assert_allclose(form.target.rotation.as_rotvec(), [np.radians(0.3), 0.0, 0.0], atol=1e-15)
+    assert "target 1,2,3,0.3,0,0 (X,Y,Z mm,RX,RY,RZ deg)" in form.describe()
 
 
 @pytest.mark.parametrize(

@@ -8,11 +8,17 @@ from pathlib import Path
 
 import numpy as np
 
-from merging_core.cli_arguments import attach_signed_values, docking_axis
+from merging_core.cli_arguments import (
+    add_pose_format_options,
+    attach_signed_values,
+    docking_axis,
+    pose_help,
+    pose_reader,
+)
 from merging_core.errors import PlanningError
 from merging_core.plan_export import summary_text, write_csv, write_json
 from merging_core.planner import PROFILES, MergeSpec, plan_merge
-from merging_core.pose import Pose, parse_mm_zxz_deg, parse_si_quaternion
+from merging_core.pose import Pose
 from merging_core.system_model import ConfigError, default_model_path, load_model
 
 
@@ -20,13 +26,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="merging-plan",
         description="Plan the alignment (and docking) of the part and verify it. Poses: position in mm and the "
-        "paper's ZXZ Euler angles PSI,THETA,PHI in degrees, R = Rz(psi) Rx(theta) Rz(phi); or with --si, position "
-        "in m and a unit quaternion QX,QY,QZ,QW. Output files are SI (m, m/s, m/s^2, N).",
+        "rotations RX,RY,RZ in degrees about the fixed axes x, then y, then z; the paper's ZXZ angles with "
+        "--angles zxz; or with --si, position in m and a unit quaternion. Output files are SI (m, m/s, m/s^2, N).",
     )
     parser.add_argument("--config", type=Path, help="system YAML (default: the shipped fuselage_section.yaml)")
-    parser.add_argument("--initial", help="X,Y,Z mm,PSI,THETA,PHI deg (default: the cell's nominal pose)")
-    parser.add_argument("--target", help="X,Y,Z mm,PSI,THETA,PHI deg (default: the cell's nominal pose)")
-    parser.add_argument("--si", action="store_true", help="--initial/--target are X,Y,Z m,QX,QY,QZ,QW")
+    parser.add_argument("--initial", help=pose_help("the cell's nominal pose"))
+    parser.add_argument("--target", help=pose_help("the cell's nominal pose"))
+    add_pose_format_options(parser)
     parser.add_argument("--profile", choices=PROFILES, default="time_optimal")
     parser.add_argument("--duration", type=float, default=0.0, help="alignment duration in s (0 = shortest feasible)")
     parser.add_argument(
@@ -45,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(attach_signed_values(sys.argv[1:] if argv is None else argv))
     try:
         model = load_model(args.config or default_model_path())
-        parse = parse_si_quaternion if args.si else parse_mm_zxz_deg
+        parse = pose_reader(args)
         nominal = Pose(model.nominal_position, model.nominal_rotation)
         spec = MergeSpec(
             initial=nominal if args.initial is None else parse(args.initial, "--initial"),

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Pose as PoseMsg
+from geometry_msgs.msg import WrenchStamped
+from scipy.spatial.transform import Rotation
 
 from merging_core.pose import Pose
 
@@ -45,3 +48,13 @@ def duration_msg(seconds: float) -> Duration:
 
 def time_msg(nanoseconds: int) -> Time:
     return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def ball_joint_wrench(force_world: np.ndarray, part_rotation: Rotation, stamp: Time, frame: str) -> WrenchStamped:
+    """A ball joint's force on the part (N, world frame) as a WrenchStamped in the joint's frame, whose axes are the
+    part's (f = R^T f_world); a ball joint transmits no torque."""
+    msg = WrenchStamped()
+    msg.header.stamp, msg.header.frame_id = stamp, frame
+    force = part_rotation.inv().apply(force_world)
+    msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = (float(v) for v in force)
+    return msg

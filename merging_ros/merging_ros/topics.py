@@ -38,6 +38,9 @@ POSE_ESTIMATE_TOPIC = "part/pose_estimate"
 # One record per move of a measured merge (merging_interfaces/AlignmentIteration), for recording and the report
 ALIGNMENT_ITERATIONS_TOPIC = "merging/alignment_iterations"
 BALL_JOINT_FORCES_TOPIC = "part/ball_joint_forces"  # merging_interfaces/BallJointForces
+# Each positioner's force on the part as the standard geometry_msgs/WrenchStamped (viewers draw it as an arrow):
+# in the frame <positioner>_ball_joint (at the joint centre, axes of the part), no torque (a ball joint has none)
+BALL_JOINT_WRENCH_TOPIC = "ball_joint_wrench"
 # Coordinated path-consistent stops (merging_interfaces/PathStop): any driver or the planner publishes, all obey.
 PATH_STOP_TOPIC = "merging/path_stop"
 # Every command an operator panel sends (merging_interfaces/OperatorCommand), kept for a recorder that joins late
@@ -54,6 +57,8 @@ DIAGNOSTICS_TOPIC = "diagnostics"
 TF_TOPIC = "tf"
 TF_STATIC_TOPIC = "tf_static"
 CELL_MARKERS_TOPIC = "cell/markers"
+# Frames (REP 105 style names): the cell's fixed frame, the part's (at its CoM), and per positioner frame_of()
+WORLD_FRAME, PART_FRAME = "world", "part"
 # A positioner's topics, under its name (positioner_topic)
 JOINT_TRAJECTORY_TOPIC = "joint_trajectory"  # trajectory_msgs/JointTrajectory, the public interface
 JOINT_STATES_TOPIC = "joint_states"
@@ -70,6 +75,11 @@ DRIVE_STATE_TOPIC = "drive/state"
 def tracker_topic(target: str) -> str:
     """A reflector target's measurements (geometry_msgs/PointStamped, world), e.g. 'laser_tracker/t1'."""
     return f"laser_tracker/{target}"
+
+
+def frame_of(positioner: str, what: str) -> str:
+    """<positioner>_tip (its axes' tip, child of world) or <positioner>_ball_joint (the joint centre, child of part)."""
+    return f"{positioner}_{what}"
 
 
 def positioner_topic(positioner: str, topic: str) -> str:

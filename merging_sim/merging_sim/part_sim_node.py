@@ -8,7 +8,7 @@ from __future__ import annotations
 import collections
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped, Vector3
+from geometry_msgs.msg import PoseStamped, Vector3, WrenchStamped
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from trajectory_msgs.msg import JointTrajectoryPoint
@@ -19,18 +19,20 @@ from merging_core.movement_authority import AuthorityGrant
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.msg import BallJointForces, DriveCommand, JointTrajectoryControllerState
-from merging_ros.conversions import clock_epoch_ns, pose_to_msg, time_msg
+from merging_ros.conversions import ball_joint_wrench, clock_epoch_ns, pose_to_msg, time_msg
 from merging_ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter
 from merging_ros.node_runner import PeriodicLoop, run_node
 from merging_ros.parameters import NodeParameter, declare_parameters
 from merging_ros.topics import (
     BALL_JOINT_FORCES_TOPIC,
+    BALL_JOINT_WRENCH_TOPIC,
     DRIVE_COMMAND_TOPIC,
     DRIVE_STATE_TOPIC,
     DRIVE_TRAJECTORY_TOPIC,
     PART_POSE_TOPIC,
     STATE_QOS,
     TRAJECTORY_QOS,
+    frame_of,
     positioner_topic,
 )
 from merging_ros.trajectory_messages import accept_message, authority_grant
@@ -112,6 +114,10 @@ class PartSimNode(Node):
             self._subscribe_drive_topics()
         self.pose_publisher = self.create_publisher(PoseStamped, PART_POSE_TOPIC, STATE_QOS)
         self.forces_publisher = self.create_publisher(BallJointForces, BALL_JOINT_FORCES_TOPIC, STATE_QOS)
+        self.wrench_publishers = [
+            self.create_publisher(WrenchStamped, positioner_topic(name, BALL_JOINT_WRENCH_TOPIC), STATE_QOS)
+            for name in self.names
+        ]
         self.backend = parameters.backend
         self.diagnostics = DiagnosticsReporter(self, "simulated cell")
         self.longest_gap = 0.0  # s: the longest stretch caught up at once (a pause of this process)
@@ -272,6 +278,8 @@ class PartSimNode(Node):
         msg.min_norm_axis_force = (sample.moving_force + sample.slider_force.reshape(12)).tolist()
         msg.internal_force = sample.internal_force.tolist()
         self.forces_publisher.publish(msg)
+        for name, force, publisher in zip(self.names, sample.joint_forces, self.wrench_publishers, strict=True):
+            publisher.publish(ball_joint_wrench(force, sample.pose.rotation, stamp, frame_of(name, "ball_joint")))
 
     def _drive_state(self, index: int, sample: CellSample, stamp) -> JointTrajectoryControllerState:
         """A positioner's drives as a CiA 402 drive reports itself: demand (position demand value), actual position

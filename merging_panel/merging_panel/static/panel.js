@@ -179,7 +179,7 @@ async function onPreview(event) {
 
 async function onExecute() {
   if (!preview) return;
-  const question = `Execute the merge of ${preview.duration.toFixed(3)} s to the target ${preview.target} (X,Y,Z mm, PSI,THETA,PHI deg)?`;
+  const question = `Execute the merge of ${preview.duration.toFixed(3)} s to the target ${preview.target} (X,Y,Z mm, RX,RY,RZ deg)?`;
   if (!window.confirm(question)) return;
   const { status, body } = await post("/api/execute", { preview_id: preview.preview_id });
   showErrors(status === 200 ? null : "form", status === 200 ? "" : `refused (${status}): ${body.message}`);

@@ -1,0 +1,78 @@
+"""Poses at the human edges (command lines, the panel, printed figures), ROS-free: position in mm, attitude in
+degrees as Rx, Ry, Rz, the rotations about the fixed world axes x, then y, then z (R = Rz(rz) Ry(ry) Rx(rx)), as
+laser-tracker software and CNC controls give small rotations: a 0.3 deg tilt about x is 0.3,0,0, and the nominal
+pose where every merge ends is regular (the convention is singular only at ry = +/-90 deg).
+
+The paper's ZXZ Euler angles PSI, THETA, PHI (R = Rz(psi) Rx(theta) Rz(phi)) only when asked for (`--angles zxz`):
+they are singular at theta = 0, where psi and phi share one rotation. Everything inside is SI with scipy Rotations;
+the poses on the topics and in the bags are quaternions."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .errors import ErrorCode, PlanningError
+from .pose import Pose
+
+ANGLES = {"xyz": ("RX", "RY", "RZ"), "zxz": ("PSI", "THETA", "PHI")}  # convention -> the names of its angles
+DEFAULT_ANGLES = "xyz"
+SCIPY_SEQUENCE = {"xyz": "xyz", "zxz": "ZXZ"}  # lower case: fixed axes; upper case: moving axes
+DIGITS = 6  # decimals of mm and deg written (1 nm, 1 micro-degree)
+
+
+def fields(angles: str = DEFAULT_ANGLES) -> str:
+    """The six fields of a pose in the convention, labelled: 'X,Y,Z mm,RX,RY,RZ deg'."""
+    return "X,Y,Z mm," + ",".join(ANGLES[angles]) + " deg"
+
+
+def angles_deg(rotation: Rotation, angles: str = DEFAULT_ANGLES) -> np.ndarray:
+    """(3,) deg of the rotation in the convention; at a ZXZ singularity psi takes the whole rotation about z."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # scipy's gimbal-lock warning, where any split of the angles is right
+        return np.degrees(rotation.as_euler(SCIPY_SEQUENCE[angles]))
+
+
+def parse_numbers(text: str, name: str, labels: str) -> list[float]:
+    """Comma-separated finite numbers, as many as labels names ('X,Y,Z mm,RX,RY,RZ deg'); PlanningError naming
+    the text otherwise."""
+    count = labels.count(",") + 1
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        raise PlanningError(ErrorCode.INVALID_POSE, f"{name}: expected {count} finite numbers {labels}, got {text!r}")
+    return values
+
+
+def parse_pose(text: str, name: str, angles: str = DEFAULT_ANGLES) -> Pose:
+    """'X,Y,Z,A,B,C': position in mm, attitude in degrees in the convention (Rx,Ry,Rz unless angles is 'zxz')."""
+    values = parse_numbers(text, name, fields(angles))
+    rotation = Rotation.from_euler(SCIPY_SEQUENCE[angles], values[3:], degrees=True)
+    return Pose(np.array(values[:3]) * 1e-3, rotation)
+
+
+def parse_si_quaternion(text: str, name: str) -> Pose:
+    """'X,Y,Z,QX,QY,QZ,QW' with position in m and a unit quaternion."""
+    values = parse_numbers(text, name, "X,Y,Z m,QX,QY,QZ,QW")
+    return Pose.from_position_quaternion(values[:3], values[3:], name)
+
+
+def pose_values(pose: Pose, angles: str = DEFAULT_ANGLES) -> np.ndarray:
+    """(6,) mm and deg of the pose in the convention."""
+    return np.concatenate([pose.position * 1e3, angles_deg(pose.rotation, angles)])
+
+
+def pose_text(pose: Pose, angles: str = DEFAULT_ANGLES) -> str:
+    """X,Y,Z mm and the angles in deg, to DIGITS decimals, that parse_pose reads back as the same pose."""
+    return ",".join(number_text(v) for v in pose_values(pose, angles))
+
+
+def number_text(value: float) -> str:
+    """A figure to DIGITS decimals without trailing zeros ('0' for what rounds to zero)."""
+    text = f"{value:.{DIGITS}f}".rstrip("0").rstrip(".")
+    return "0" if text in ("", "-0") else text
