@@ -1,11 +1,14 @@
 """The operator panel in a real browser (Playwright driving Debian's chromium, headless) against the running cell
 with the panel started by the launcher and an operator token set: the live view, a refused preview, Execute
-refused without the token, Preview then Execute to the target, Stop during a merge, and every command recorded in
+refused without the token, Preview then Execute to the target (the drawing of the cell following it), Stop during a merge, and every command recorded in
 the bag with its origin. Screenshots of each state are kept in the test's folder (screenshots/)."""
 
+import http.client
+import json
 import os
 import re
 import time
+from urllib.parse import urlsplit
 
 import numpy as np
 import psutil
@@ -114,6 +117,10 @@ def test_the_page_shows_all_four_positioners_live(cell, page):
     elapsed = time.monotonic() - began
     print(f"live view: {10 / elapsed:.1f} updates/s; panel process {panel.cpu_percent():.1f} % of one core")
     expect(page.locator("#axis-positioner_2_z .position")).not_to_have_text("–")
+    # the demo's start, 0.3 deg about x, -0.2 about y, 0.25 about z, reads as such (X,Y,Z mm, RX,RY,RZ deg)
+    expect(page.locator("#part-pose")).not_to_have_text("–")
+    shown = [float(v) for v in page.locator("#part-pose").inner_text().split(",")]
+    np.testing.assert_allclose(shown, [*MISALIGNMENT_MM, *MISALIGNMENT_DEG], atol=0.01)
     shot(page, "live")
 
 
@@ -154,6 +161,16 @@ def test_preview_then_execute_ends_at_the_target_and_the_page_says_so(cell, page
     expect(page.locator("#role")).to_have_text("role: operator")
     preview(page, "0,0,0,0,0,0")
     shot(page, "preview")
+    drawing = page.locator("#drawing")
+    for view in ("#drawing-top", "#drawing-side"):
+        expect(page.locator(f"{view} .plan-path")).to_have_count(1)  # the reference point's
+        expect(page.locator(f"{view} .plan-joint-path")).to_have_count(4)
+        expect(page.locator(f"{view} .ball-joint")).to_have_count(4)
+        expect(page.locator(f"{view} .reference")).to_have_count(1)
+        expect(page.locator(f"{view} .force-arrow[data-load=normal]")).to_have_count(4)  # grey: the part at rest
+    expect(page.locator("#drawing-detail .plan-path")).to_have_count(1)
+    expect(page.locator("#drawing-detail .reference")).to_have_count(1)
+    misaligned = drawing.screenshot()
     questions = []
     page.once("dialog", lambda dialog: (questions.append(dialog.message), dialog.accept()))
     page.click("#execute")
@@ -166,6 +183,8 @@ def test_preview_then_execute_ends_at_the_target_and_the_page_says_so(cell, page
     assert cell.part_pose.distance_to(Pose.identity())[0] <= 1e-4
     expect(page.locator("#stop-banner")).to_be_hidden()
     shot(page, "merged")
+    assert drawing.screenshot() != misaligned  # the drawing followed the part (ball joints 27 mm further on)
+    expect(page.locator("#drawing-detail .label")).to_contain_text("x 0.00, y 0.00, z 0.00")
 
 
 def test_stop_without_the_token_ends_a_merge_in_a_coordinated_stop_shown_on_the_page(cell, page):
@@ -185,6 +204,61 @@ def test_stop_without_the_token_ends_a_merge_in_a_coordinated_stop_shown_on_the_
     expect(page.locator("#merge-phase")).to_have_text("STOPPED", timeout=MERGE_TIMEOUT)
     expect(page.locator("#pos-positioner_2 .state")).to_have_text("HOLDING")
     shot(page, "stopped")
+
+
+def http_request(cell, method: str, path: str, body: bytes | None = None) -> tuple[int, str]:
+    """(status, body) of one raw HTTP request to the panel: the path as written, not normalised by a client."""
+    address = urlsplit(cell.system.panel_address)
+    connection = http.client.HTTPConnection(address.hostname, address.port, timeout=30)
+    try:
+        connection.request(method, path, body=body, headers={"Content-Type": "application/json"})
+        response = connection.getresponse()
+        return response.status, response.read().decode(errors="replace")
+    finally:
+        connection.close()
+
+
+@pytest.mark.parametrize(
+    "path, body, reason",
+    [
+        ("/api/preview", b"{not json", "the body is not valid JSON"),
+        ("/api/preview", b"\xff\xfe", "the body is not valid JSON"),
+        ("/api/preview", b"[1, 2]", "the body must be a JSON object, got list"),
+        ("/api/preview", b'{"target": {"x": 1}}', "form fields ['target'] must be text or numbers"),
+        ("/api/preview", b'{"targte": "0,0,0,0,0,0"}', "unknown form fields ['targte']"),
+        ("/api/execute", b"", "the body is not valid JSON"),
+        ("/api/execute", b'"id"', "the body must be a JSON object, got str"),
+        ("/api/execute", b'{"preview_id": 5}', "preview_id must be the text of a preview's id, got 5"),
+        ("/api/execute", b"{}", "preview_id must be the text of a preview's id, got None"),
+    ],
+)
+def test_malformed_commands_are_answered_400_with_the_reason_and_nothing_moves(cell, path, body, reason):
+    before = cell.part_pose
+    status, text = http_request(cell, "POST", path, body)
+    assert status == 400 and json.loads(text)["message"].startswith(reason), (status, text)
+    assert cell.part_pose.distance_to(before)[0] < 1e-6
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        "/nowhere",
+        "/api/nothing",
+        "/history/nobag/",
+        "/history/../../etc/passwd",
+        "/history/%2E%2E/",
+        "/history/%2E%2E/token",
+        "/history/panel_run/..%2F..%2Ftoken",
+        "/history/panel_run/%2E%2E%2Ftoken",
+        "/history/panel_run/metadata.yaml",
+        "/static/../access.py",
+        "/static/%2E%2E/access.py",
+    ],
+)
+def test_unknown_paths_and_path_traversal_are_404(cell, path):
+    status, text = http_request(cell, "GET", path)
+    assert status == 404, (path, status, text[:200])
+    assert TOKEN not in text
 
 
 def test_every_command_is_recorded_with_its_origin(cell, page):

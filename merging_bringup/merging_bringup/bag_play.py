@@ -25,7 +25,7 @@ from rosgraph_msgs.msg import Clock
 from merging_ros import process_signals
 from merging_ros.node_runner import run_node
 
-from .bag_reader import mcap_file
+from .bag_reader import checked_mcap_file, mcap_file
 from .message_definitions import message_class
 
 VOLATILE_DEPTH = 500  # kept per topic when the middleware reported no depth (as STATE_QOS): a burst is not lost
@@ -158,8 +158,9 @@ def main(argv: list[str] | None = None) -> int:
             return 2
 
     try:
+        checked_mcap_file(args.bag)
         run_node(lambda: BagPlayerNode(args))
-    except ValueError as error:
+    except ValueError as error:  # BagError too
         print(f"merging-bag-play: {error}", file=sys.stderr)
         return 2
     return 0

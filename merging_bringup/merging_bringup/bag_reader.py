@@ -5,7 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
+from mcap.stream_reader import CRCValidationError
 from mcap_ros2.decoder import DecoderFactory
 
 from merging_ros.conversions import seconds
@@ -56,9 +58,49 @@ class MergeRecording:
     alignment_iterations: list = field(default_factory=list)  # AlignmentIteration of each move of a measured merge
 
 
+MCAP_MAGIC = b"\x89MCAP0\r\n"  # the first and last 8 bytes of a complete MCAP file
+
+
+class BagError(ValueError):
+    """A bag the tools cannot read: the file and the problem."""
+
+
 def mcap_file(bag: Path) -> Path:
+    """The bag's MCAP file (bag is its directory or the file); BagError when there is none."""
     bag = Path(bag)
-    return bag if bag.suffix == ".mcap" else next(iter(sorted(bag.glob("*.mcap"))))
+    if not bag.exists():
+        raise BagError(f"{bag}: no such bag (a directory with metadata.yaml and an .mcap file, or an .mcap file)")
+    if bag.is_file():
+        return bag
+    files = sorted(bag.glob("*.mcap"))
+    if not files:
+        raise BagError(f"{bag}: no .mcap file in it")
+    return files[0]
+
+
+def checked_mcap_file(bag: Path, complete: bool = True) -> Path:
+    """mcap_file, and that it is an MCAP file (its magic) and, when complete is asked for, one that was closed (the
+    magic at its end) whose every record reads back with its CRCs: BagError naming the file and what is wrong."""
+    path = mcap_file(bag)
+    with path.open("rb") as stream:
+        head = stream.read(len(MCAP_MAGIC))
+        stream.seek(max(0, path.stat().st_size - len(MCAP_MAGIC)))
+        tail = stream.read(len(MCAP_MAGIC))
+    if head != MCAP_MAGIC:
+        raise BagError(f"{path}: not an MCAP file (it starts with {head!r}, an MCAP file with {MCAP_MAGIC!r})")
+    if complete and (tail != MCAP_MAGIC or path.stat().st_size < 2 * len(MCAP_MAGIC)):
+        raise BagError(
+            f"{path}: truncated, it has no footer (its recorder did not close it): "
+            f"merging-bag-recover {path.parent} restores everything up to its last complete chunk"
+        )
+    if complete:
+        try:
+            with path.open("rb") as stream:
+                for _ in make_reader(stream, validate_crcs=True).iter_messages():
+                    pass
+        except (McapError, CRCValidationError, EOFError) as error:
+            raise BagError(f"{path}: corrupted, unreadable as MCAP ({error})") from None
+    return path
 
 
 def read_recording(bag: Path, namespace: str = "/") -> MergeRecording:
@@ -66,7 +108,7 @@ def read_recording(bag: Path, namespace: str = "/") -> MergeRecording:
     recording = MergeRecording(Path(bag))
     prefix = namespace.rstrip("/") + "/"
     with mcap_file(bag).open("rb") as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        reader = make_reader(stream, validate_crcs=True, decoder_factories=[DecoderFactory()])
         for _, channel, _, msg in reader.iter_decoded_messages():
             topic = channel.topic
             recording.message_counts[topic] = recording.message_counts.get(topic, 0) + 1

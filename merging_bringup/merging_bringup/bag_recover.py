@@ -16,6 +16,7 @@ from mcap.exceptions import McapError
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 
+from .bag_reader import BagError, checked_mcap_file
 from .bag_writer import BagWriter
 
 
@@ -31,7 +32,7 @@ def recover(bag: Path) -> tuple[Path, int]:
     schemas, channels, kept = {}, {}, 0
     with truncated.open("rb") as stream:
         try:
-            for record in StreamReader(stream, skip_magic=False).records:
+            for record in StreamReader(stream, skip_magic=False, validate_crcs=True).records:
                 if isinstance(record, Schema):
                     schemas[record.id] = record
                 elif isinstance(record, Channel) and record.id not in channels:
@@ -45,7 +46,7 @@ def recover(bag: Path) -> tuple[Path, int]:
                     writer.write(channels[record.channel_id], record.data, record.log_time, record.publish_time)
                     kept += 1
         except (McapError, EOFError, ValueError, KeyError, OSError):
-            pass  # the truncated tail: stop at the last complete record
+            pass  # the truncated (or corrupted) tail: stop at the last complete record whose CRC checks
     writer.close()
     (staging / f"{staging.name}_0.mcap").rename(source)
     metadata = yaml.safe_load((staging / "metadata.yaml").read_text())
@@ -62,8 +63,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="merging-bag-recover", description=__doc__)
     parser.add_argument("bag", type=Path, help="bag directory whose recorder was killed")
     args = parser.parse_args(argv)
-    if not (args.bag / f"{args.bag.name}_0.mcap").exists():
-        print(f"merging-bag-recover: no {args.bag.name}_0.mcap in {args.bag}", file=sys.stderr)
+    source = args.bag / f"{args.bag.name}_0.mcap"
+    try:
+        if not source.exists():
+            raise BagError(f"{args.bag}: no {source.name} in it (a bag directory its recorder wrote)")
+        checked_mcap_file(source, complete=False)
+    except BagError as error:
+        print(f"merging-bag-recover: {error}; nothing written", file=sys.stderr)
         return 2
     bag, kept = recover(args.bag)
     print(f"recovered {kept} messages into {bag} (original kept as .mcap.truncated)")

@@ -121,7 +121,9 @@ class CellViewNode(Node):
         for k, p in enumerate(self.model.positioners):
             ball = (BALL_JOINT_DIAMETER,) * 3
             markers.append(
-                self._marker(k, "ball_joints", PART_FRAME, Marker.SPHERE, p.ball_joint, ball, (0.9, 0.3, 0.2, 1.0), stamp)
+                self._marker(
+                    k, "ball_joints", PART_FRAME, Marker.SPHERE, p.ball_joint, ball, (0.9, 0.3, 0.2, 1.0), stamp
+                )
             )
             column_centre = (0.0, 0.0, -COLUMN[2] / 2 - BALL_JOINT_DIAMETER / 2)
             markers.append(

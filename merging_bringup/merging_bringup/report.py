@@ -25,7 +25,7 @@ from merging_core.system_model import default_model_path, load_model
 from merging_ros.conversions import pose_from_msg, seconds
 from merging_ros.diagnostics import LEVEL_NAMES
 
-from .bag_reader import MergeRecording, read_recording
+from .bag_reader import BagError, MergeRecording, checked_mcap_file, read_recording
 from .can_log import BusTraffic, read_can_logs
 
 STEADY_MARGIN = 0.5  # s trimmed from both ends of each phase for the "steady motion" comparison
@@ -563,10 +563,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--config", help="system YAML (default: the shipped fuselage_section.yaml)")
     parser.add_argument("--namespace", default="/", help="the cell's namespace in the bag (default /)")
     args = parser.parse_args(argv)
-    if not args.bag.exists():
-        print(f"merging-report: {args.bag} does not exist", file=sys.stderr)
+    try:
+        checked_mcap_file(args.bag)
+        print(write_report(args.bag if args.bag.is_dir() else args.bag.parent, args.config, args.namespace))
+    except BagError as error:
+        print(f"merging-report: {error}; nothing written", file=sys.stderr)
         return 2
-    print(write_report(args.bag if args.bag.is_dir() else args.bag.parent, args.config, args.namespace))
     return 0
 
 

@@ -50,6 +50,7 @@ from merging_ros.topics import (
 
 from . import DEFAULT_PORT
 from .access import Access
+from .cell_drawing import cell_drawing
 from .plan_form import MergeForm
 from .plan_summary import plan_summary
 from .web_server import WebServer
@@ -141,10 +142,12 @@ class PanelNode(Node):
         axis_force = None if self.forces is None else np.asarray(self.forces.axis_force, dtype=float)
         positioners = []
         drivers = {}
+        axis_positions = []
         for index, positioner in enumerate(self.model.positioners):
             status = drivers[positioner.name] = self._newest(positioner_topic(positioner.name, DRIVER_STATUS_TOPIC))
             joints = self._newest(positioner_topic(positioner.name, JOINT_STATES_TOPIC))
             positions = None if joints is None else np.asarray(joints.position, dtype=float)
+            axis_positions.append(positions)
             low, high = positioner.stroke
             axes = []
             for k, joint in enumerate(positioner.joint_names):
@@ -176,8 +179,12 @@ class PanelNode(Node):
         with self.lock:
             stop = self.stop
             merge = dict(self.merge)
+        ball_joint_forces = None
+        if self.forces is not None:
+            ball_joint_forces = np.array([[f.x, f.y, f.z] for f in self.forces.force], dtype=float)
         return {
             "positioners": positioners,
+            "drawing": cell_drawing(self.model, axis_positions, ball_joint_forces, axis_force),
             "part": part,
             "target": pose_text(self.target),
             "internal_force_n": None if self.forces is None else self.forces.peak_internal_force,

@@ -8,6 +8,7 @@ Commands carry the operator token in the X-Operator-Token header when the panel 
 from __future__ import annotations
 
 import asyncio
+import json
 import threading
 from pathlib import Path
 
@@ -18,11 +19,27 @@ from aiohttp import web
 from merging_interfaces.msg import OperatorCommand
 
 from .access import TOKEN_HEADER
-from .plan_form import FormError, parse_form
+from .plan_form import FORM_FIELDS, FormError, parse_form
 
 STATIC = Path(__file__).parent / "static"
 PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 START_TIMEOUT = 10.0  # s for the server to bind its port
+
+
+def bad_request(reason: str) -> web.HTTPBadRequest:
+    """400 with a JSON body that says why, as every answer of the panel's API has."""
+    return web.HTTPBadRequest(text=json.dumps({"message": reason}), content_type="application/json")
+
+
+async def json_object(request: web.Request) -> dict:
+    """The request's body as a JSON object; 400 naming the problem when it is not valid JSON or not an object."""
+    try:
+        body = await request.json()
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise bad_request(f"the body is not valid JSON ({error})") from None
+    if not isinstance(body, dict):
+        raise bad_request(f"the body must be a JSON object, got {type(body).__name__}")
+    return body
 
 
 def origin_of(request: web.Request, role: str) -> str:
@@ -137,7 +154,13 @@ class WebServer:
         return web.FileResponse(path)
 
     async def _preview(self, request: web.Request) -> web.Response:
-        fields = await request.json()
+        fields = await json_object(request)
+        unknown = sorted(set(fields) - set(FORM_FIELDS))
+        if unknown:
+            raise bad_request(f"unknown form fields {unknown}; the form has {list(FORM_FIELDS)}")
+        not_text = sorted(name for name, value in fields.items() if not isinstance(value, str | int | float))
+        if not_text:
+            raise bad_request(f"form fields {not_text} must be text or numbers")
         origin = origin_of(request, self.node.access.role(self._token(request)))
         try:
             form = parse_form(fields)
@@ -149,10 +172,12 @@ class WebServer:
         return web.json_response(await self.node.preview(form, origin))
 
     async def _execute(self, request: web.Request) -> web.Response:
-        body = await request.json()
+        preview_id = (await json_object(request)).get("preview_id")
+        if not isinstance(preview_id, str):
+            raise bad_request(f"preview_id must be the text of a preview's id, got {preview_id!r}")
         token = self._token(request)
         origin = origin_of(request, self.node.access.role(token))
-        status, answer = await self.node.execute(str(body.get("preview_id", "")), origin, token)
+        status, answer = await self.node.execute(preview_id, origin, token)
         return web.json_response(answer, status=status)
 
     async def _stop(self, request: web.Request) -> web.Response:

@@ -7,6 +7,17 @@ const FIELDS = ["start", "target", "profile", "duration", "standoff", "docking_a
 let preview = null; // the newest successful preview's summary
 let updates = [];
 let targetFilled = false;
+let lastDrawing = null; // the newest drawing of the cell, from /api/state
+let plannedPaths = null; // the previewed plan's paths: {joints: per positioner, reference}, [[x, y, z] mm, world]
+
+// The two views of the cell: which world axes run right and up on the screen (REP 103: x forward, y left, z up)
+const VIEWS = [
+  { id: "drawing-top", right: 0, up: 1 },
+  { id: "drawing-side", right: 0, up: 2 },
+];
+const VIEW_MARGIN = 0.12; // of the drawing's span, around the stroke boxes
+const ARROW_OF_LIMIT = 0.3; // an arrow of the largest axis force limit spans this much of the view
+const MAX_PATH_POINTS = 200;
 
 const $ = (id) => document.getElementById(id);
 const fmt = (value, digits) => (value === null || value === undefined ? "–" : Number(value).toFixed(digits));
@@ -65,6 +76,129 @@ function renderPositioners(positioners) {
   }
 }
 
+// The part's reference point: the centroid of its four ball joints (a point of the rigid part)
+const centroid = (points) => [0, 1, 2].map((k) => points.reduce((sum, p) => sum + p[k], 0) / points.length);
+
+function renderView(view, drawing) {
+  const svg = $(view.id);
+  const boxes = drawing.positioners.flatMap((p) => p.stroke_box_mm);
+  const rights = boxes.map((c) => c[view.right]);
+  const ups = boxes.map((c) => c[view.up]);
+  const span = Math.max(Math.max(...rights) - Math.min(...rights), Math.max(...ups) - Math.min(...ups));
+  const margin = VIEW_MARGIN * span;
+  const [left, top] = [Math.min(...rights) - margin, -Math.max(...ups) - margin];
+  const width = Math.max(...rights) - Math.min(...rights) + 2 * margin;
+  const height = Math.max(...ups) - Math.min(...ups) + 2 * margin;
+  svg.setAttribute("viewBox", `${left} ${top} ${width} ${height}`);
+  const x = (p) => p[view.right];
+  const y = (p) => -p[view.up]; // the screen's y runs down
+  const point = (p) => `${x(p)},${y(p)}`;
+  const parts = [];
+  const labels = new Map(); // one label per box on the screen: positioners behind one another share it
+  for (const p of drawing.positioners) {
+    const [low, high] = p.stroke_box_mm;
+    parts.push(
+      `<rect class="stroke-box" x="${Math.min(x(low), x(high))}" y="${Math.min(y(low), y(high))}" ` +
+        `width="${Math.abs(x(high) - x(low))}" height="${Math.abs(y(high) - y(low))}"/>`
+    );
+    const corner = point(high.map(Math.round));
+    labels.set(corner, [...(labels.get(corner) ?? []), p.name]);
+  }
+  const middle = (Math.min(...rights) + Math.max(...rights)) / 2;
+  for (const [corner, names] of labels) {
+    const [cx, cy] = corner.split(",").map(Number);
+    const anchor = cx > middle ? "end" : "start"; // inside the view
+    parts.push(
+      `<text class="label" x="${cx}" y="${cy - 0.01 * span}" font-size="${0.035 * span}" text-anchor="${anchor}">` +
+        `${names.join(" / ")}</text>`
+    );
+  }
+  const joints = drawing.positioners.filter((p) => p.ball_joint_mm).map((p) => p.ball_joint_mm);
+  if (joints.length >= 3) {
+    const centre = centroid(joints);
+    const angle = (j) => Math.atan2(y(j) - y(centre), x(j) - x(centre));
+    const outline = [...joints].sort((a, b) => angle(a) - angle(b));
+    parts.push(`<polygon class="part" points="${outline.map(point).join(" ")}"/>`);
+  }
+  for (const path of plannedPaths?.joints ?? []) {
+    parts.push(`<polyline class="plan-joint-path" points="${path.map(point).join(" ")}"/>`);
+  }
+  if (plannedPaths) parts.push(`<polyline class="plan-path" points="${plannedPaths.reference.map(point).join(" ")}"/>`);
+  if (joints.length === drawing.positioners.length) {
+    const reference = centroid(joints);
+    parts.push(`<circle class="reference" cx="${x(reference)}" cy="${y(reference)}" r="${0.008 * span}"/>`);
+  }
+  const scale = (ARROW_OF_LIMIT * span) / drawing.force_limit_n; // mm per N
+  for (const p of drawing.positioners) {
+    if (!p.ball_joint_mm) continue;
+    const j = p.ball_joint_mm;
+    parts.push(`<circle class="ball-joint" cx="${x(j)}" cy="${y(j)}" r="${0.012 * span}"/>`);
+    if (!p.force_n) continue;
+    const tip = j.map((c, k) => c + scale * p.force_n[k]);
+    const [dx, dy] = [x(tip) - x(j), y(tip) - y(j)];
+    const length = Math.hypot(dx, dy);
+    const head = Math.min(0.025 * span, 0.5 * length);
+    const [ux, uy] = length > 0 ? [dx / length, dy / length] : [0, 0];
+    const wing = (side) => `${x(tip) - head * ux + side * 0.5 * head * uy},${y(tip) - head * uy - side * 0.5 * head * ux}`;
+    parts.push(
+      `<g class="force-arrow load-${p.load}" data-positioner="${p.name}" data-load="${p.load}">` +
+        `<line x1="${x(j)}" y1="${y(j)}" x2="${x(tip)}" y2="${y(tip)}"/>` +
+        `<polygon points="${point(tip)} ${wing(1)} ${wing(-1)}"/>` +
+        `<title>${p.name}: ${p.force_n.map((f) => fmt(f, 0)).join(", ")} N; most loaded axis at ` +
+        `${fmt(100 * p.load_ratio, 0)} % of its limit</title></g>`
+    );
+  }
+  svg.innerHTML = parts.join("");
+}
+
+function renderDetail(drawing) {
+  // the reference point from above, mm from the previewed plan's end: a merge's millimetres, which the cell's
+  // metres hide
+  const svg = $("drawing-detail");
+  const joints = drawing.positioners.map((p) => p.ball_joint_mm);
+  if (!plannedPaths || joints.some((j) => !j)) {
+    svg.setAttribute("viewBox", "-1 -1 2 2");
+    svg.innerHTML = `<text class="label" x="0" y="0" font-size="0.1" text-anchor="middle">preview a plan to see its path</text>`;
+    return;
+  }
+  const end = plannedPaths.reference[plannedPaths.reference.length - 1];
+  const relative = (p) => p.map((c, k) => c - end[k]);
+  const path = plannedPaths.reference.map(relative);
+  const now = relative(centroid(joints));
+  const xs = path.map((p) => p[0]).concat([now[0], 0]);
+  const ys = path.map((p) => -p[1]).concat([-now[1], 0]);
+  const span = 1.3 * Math.max(1, Math.max(...xs) - Math.min(...xs), Math.max(...ys) - Math.min(...ys));
+  const [cx, cy] = [(Math.max(...xs) + Math.min(...xs)) / 2, (Math.max(...ys) + Math.min(...ys)) / 2];
+  svg.setAttribute("viewBox", `${cx - span / 2} ${cy - span / 2} ${span} ${span}`);
+  const font = 0.04 * span;
+  svg.innerHTML =
+    `<line class="stroke-box" x1="${-0.04 * span}" y1="0" x2="${0.04 * span}" y2="0"/>` +
+    `<line class="stroke-box" x1="0" y1="${-0.04 * span}" x2="0" y2="${0.04 * span}"/>` +
+    `<polyline class="plan-path" points="${path.map((p) => `${p[0]},${-p[1]}`).join(" ")}"/>` +
+    `<circle class="reference" cx="${now[0]}" cy="${-now[1]}" r="${0.012 * span}"/>` +
+    `<text class="label" x="${cx - 0.47 * span}" y="${cy - 0.42 * span}" font-size="${font}">` +
+    `x ${fmt(now[0], 2)}, y ${fmt(now[1], 2)}, z ${fmt(now[2], 2)} mm from the plan's end</text>`;
+}
+
+function renderDrawing(drawing) {
+  for (const view of VIEWS) renderView(view, drawing);
+  renderDetail(drawing);
+  $("drawing").dataset.count = String(Number($("drawing").dataset.count || 0) + 1);
+}
+
+function plannedPath(series, drawing) {
+  // the ball joints (axis base + axis position) and the reference point along the previewed plan, mm, world
+  const step = Math.max(1, Math.ceil(series.time.length / MAX_PATH_POINTS));
+  const samples = [];
+  for (let n = 0; n < series.time.length; n += step) samples.push(n);
+  samples.push(series.time.length - 1);
+  const joints = drawing.positioners.map((p) => {
+    const columns = ["x", "y", "z"].map((axis) => series.position_mm[series.joints.indexOf(`${p.name}_${axis}`)]);
+    return samples.map((n) => p.base_mm.map((b, k) => b + columns[k][n]));
+  });
+  return { joints, reference: samples.map((_, m) => centroid(joints.map((path) => path[m]))) };
+}
+
 function renderMerge(merge) {
   if (!merge || !merge.phase) return;
   $("merge").hidden = false;
@@ -91,6 +225,8 @@ async function poll() {
     $("role").textContent = state.token_required ? `role: ${state.role}` : "role: operator (no token set)";
     $("token-box").hidden = !state.token_required;
     renderPositioners(state.positioners);
+    lastDrawing = state.drawing;
+    renderDrawing(state.drawing);
     if (!targetFilled) {
       document.querySelector("[name=target]").value = state.target;
       targetFilled = true;
@@ -165,6 +301,7 @@ async function onPreview(event) {
     const { body } = await post("/api/preview", fields);
     preview = body.success ? body : null;
     $("execute").disabled = !preview;
+    plannedPaths = body.success && lastDrawing ? plannedPath(body.series, lastDrawing) : null;
     if (body.success) {
       showErrors(null, "");
       await renderPreview(body);
