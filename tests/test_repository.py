@@ -53,3 +53,13 @@ def test_every_file_and_test_the_documents_name_exists():
         ]
         missing += [f"{document.name}: {name}" for name in TEST.findall(text) if name not in tests]
     assert not missing, f"named in the documents but not in the repository: {sorted(set(missing))}"
+
+
+README_LINES = 150  # a screen or two: the rest is in docs/
+
+
+def test_the_readme_fits_on_a_screen_and_links_every_document():
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) <= README_LINES, f"README.md: {len(readme.splitlines())} lines > {README_LINES}"
+    unlinked = [d.name for d in sorted((ROOT / "docs").glob("*.md")) if f"(docs/{d.name})" not in readme]
+    assert not unlinked, f"docs/ documents the README does not link: {unlinked}"
