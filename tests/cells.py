@@ -10,6 +10,7 @@ from hypothesis import assume
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
+from merging_core.joint_trajectory import AxisState, ReceivedTrajectory, accept_trajectory
 from merging_core.pose import Pose
 from merging_core.system_model import SystemModel, model_from_dict
 
@@ -85,3 +86,25 @@ def with_force_limits(model: SystemModel, limits: np.ndarray) -> SystemModel:
         for i, p in enumerate(model.positioners)
     )
     return dataclasses.replace(model, positioners=positioners)
+
+
+def accepted_trajectories(model: SystemModel, verified, start: float, with_forces: bool = False) -> list:
+    """The four 3-axis trajectories of a verified plan as a driver accepts them (merging_core.joint_trajectory),
+    starting at start (s), with the planned axis forces as their efforts when asked."""
+    points = verified.report.points
+    forces = np.asarray(verified.plan.axis_forces(points.time)) if with_forces else None
+    result = []
+    for index, positioner in enumerate(model.positioners):
+        columns = slice(3 * index, 3 * index + 3)
+        received = ReceivedTrajectory(
+            positioner.joint_names,
+            start,
+            list(points.time),
+            points.axis_position[:, columns].tolist(),
+            points.axis_velocity[:, columns].tolist(),
+            points.axis_acceleration[:, columns].tolist(),
+            None if forces is None else forces[:, columns].tolist(),
+        )
+        rest = AxisState(points.axis_position[0, columns], np.zeros(3), np.zeros(3))
+        result.append(accept_trajectory(received, positioner.joint_names, positioner.stroke, 0.0, rest))
+    return result

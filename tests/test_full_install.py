@@ -174,7 +174,7 @@ def test_every_console_script_loads_from_the_scratch_install(scratch):
 @pytest.mark.parametrize(
     "variant",
     [{}, {"backend": "cia402"}, {"measured": True}, {"panel_port": 8080}],
-    ids=["sim", "cia402", "measured", "panel"],
+    ids=["sim_backend", "cia402_backend", "measured", "panel"],
 )
 def test_every_process_of_the_cell_is_where_launch_looks_for_it(scratch, tmp_path, variant):
     """launch_ros's Node(package, executable) runs <prefix>/lib/<package>/<executable>: the launch file passes each

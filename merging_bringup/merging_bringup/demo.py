@@ -26,6 +26,7 @@ from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import MergeRequest
 from merging_interfaces.srv import PlanMerge
 from merging_panel import DEFAULT_PORT as PANEL_PORT
+from merging_ros.backends import DEFAULT_BACKEND, Backend
 from merging_ros.conversions import pose_to_msg, seconds
 from merging_ros.dds_environment import dds_environment
 from merging_sim.sim_faults import CANOPEN_FAULTS
@@ -34,7 +35,7 @@ from .bag_recover import recover
 from .injection import PROCESS_FAULTS, Injection, drive_faults, parse_injection
 from .injection import __doc__ as injection_doc
 from .merge_client import MergeClient, progress_line
-from .processes import BACKENDS, System
+from .processes import System
 from .report import write_report
 
 MISALIGNMENT_MM = (20.0, -15.0, 10.0)
@@ -92,8 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--inject", action="append", default=[], metavar="FAULT", help=injection_doc)
     parser.add_argument(
         "--backend",
-        default="sim",
-        choices=BACKENDS,
+        default=DEFAULT_BACKEND.value,
+        choices=[b.value for b in Backend],
         help="how the drivers reach the drives: sim (ROS topics) or cia402 (CANopen on emulated buses)",
     )
     parser.add_argument(
@@ -225,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         positioners = [p.name for p in model.positioners]
         injections = [parse_injection(text, model.joint_names, process_names, positioners) for text in args.inject]
-        canopen_only = [i for i in injections if i.kind in CANOPEN_FAULTS and args.backend != "cia402"]
+        canopen_only = [i for i in injections if i.kind in CANOPEN_FAULTS and args.backend != Backend.CIA402]
         if canopen_only:
             raise ValueError(f"--inject {canopen_only[0].kind}:{canopen_only[0].target} needs --backend cia402")
     except ValueError as error:
@@ -280,7 +281,7 @@ def main(argv: list[str] | None = None) -> int:
     if outcome != 0:
         print("the nodes' warnings and errors:\n" + "\n".join(f"  {line}" for line in log_warnings(log_dir)))
     report = write_report(system.bag_directory, args.config)
-    print(f"bag:    {system.bag_directory}" + (" (CAN logs in can/)" if args.backend == "cia402" else ""))
+    print(f"bag:    {system.bag_directory}" + (" (CAN logs in can/)" if args.backend == Backend.CIA402 else ""))
     print(f"report: {report}")
     return outcome
 

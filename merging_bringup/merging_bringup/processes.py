@@ -11,11 +11,10 @@ from pathlib import Path
 
 from merging_core.pose import Pose
 from merging_core.system_model import SystemModel
+from merging_ros.backends import DEFAULT_BACKEND, Backend, backend_of
 from merging_ros.dds_environment import dds_environment
 from merging_ros.process_signals import prepare_node_process
 from merging_sim.can_bus_host import LOOPBACK, remote_channel
-
-BACKENDS = ("sim", "cia402")
 
 
 def cpu_partition() -> tuple[set[int], set[int]]:
@@ -108,7 +107,7 @@ class System:
     run_name: str
     log_dir: Path
     drive_faults: list[str] = field(default_factory=list)  # simulated drive faults (see injection.drive_faults)
-    backend: str = "sim"  # how the drivers reach the drives: sim (ROS topics) or cia402 (CANopen, emulated buses)
+    backend: str = DEFAULT_BACKEND  # how the drivers reach the drives (merging_ros.backends; cia402: emulated buses)
     namespace: str = "/"  # the cell's namespace: every node and topic under it, by remapping alone
     # process name -> the command prefix that starts it on its host (e.g. ip netns exec <namespace>); the environment
     # of every process (e.g. DDS discovery across hosts: ROS_DISCOVERY_SERVER)
@@ -127,8 +126,7 @@ class System:
     caller_cpus: set[int] = field(default_factory=set)  # the calling process's CPUs before start()
 
     def __post_init__(self):
-        if self.backend not in BACKENDS:
-            raise ValueError(f"backend {self.backend!r}: expected one of {list(BACKENDS)}")
+        self.backend = backend_of(self.backend)
         control_cpus, self.other_cpus = cpu_partition()
         other_cpus = self.other_cpus
         cell = self.namespace.rstrip("/")
@@ -139,14 +137,14 @@ class System:
             sim += ["-p", "faults:=[" + ", ".join(repr(fault) for fault in self.drive_faults) + "]"]
         names = [positioner.name for positioner in self.model.positioners]
         channels = {}
-        if self.backend == "cia402":
+        if self.backend is Backend.CIA402:
             ports = free_ports(len(names))
             channels = {name: remote_channel(port) for name, port in zip(names, ports, strict=True)}
             # 12 drives, one per axis, cost the loop 3 x the trajectory sampling of the sim backend's 4: at 50 Hz
             # (sub-steps still 1 ms) it samples each drive once per 20 ms
             sim += [
                 "-p",
-                "backend:=cia402",
+                f"backend:={Backend.CIA402}",
                 "-p",
                 "can_interface:=remote",
                 "-p",
@@ -210,7 +208,7 @@ class System:
             arguments = ["-r", f"__ns:={cell}/{positioner.name}", "-p", f"positioner:={positioner.name}"]
             arguments += ["-p", "realtime_priority:=30"]
             if channels:
-                arguments += ["-p", "backend:=cia402", "-p", "can_interface:=remote"]
+                arguments += ["-p", f"backend:={Backend.CIA402}", "-p", "can_interface:=remote"]
                 arguments += ["-p", f"can_channel:={channels[positioner.name]}"]
             self.nodes.append(
                 NodeProcess(

@@ -11,6 +11,7 @@ lost driver, which hear it silent after heartbeat_timeout, stop on the very ramp
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 from .path_stop import StopRamp
@@ -42,3 +43,38 @@ class AuthorityGrant:
     stopping: bool
     origin: str = ""
     reason: str = ""
+
+
+@functools.lru_cache(maxsize=64)
+def stop_ramp(start: float, deceleration: float, jerk: float, trajectory_acceleration: float) -> StopRamp:
+    """The StopRamp of a heard command, designed once: a driver repeats one ramp for AUTHORITY_STEP (five loops) to
+    its drives and its three peers, and designing one costs ~0.1 ms."""
+    return StopRamp(start, deceleration, jerk, trajectory_acceleration)
+
+
+@dataclass(frozen=True)
+class HeardCommand:
+    """A driver's command as a peer hears it, times in s: when it was sent, the trajectory it refers to, and the
+    ramp's start and shape (deceleration 0: a heartbeat that grants nothing). The ramp itself is designed only when
+    asked for (grant)."""
+
+    stamp: float
+    trajectory_start: float
+    ramp_start: float
+    deceleration: float
+    jerk: float
+    trajectory_acceleration: float
+    stopping: bool
+    origin: str = ""
+    reason: str = ""
+
+    @property
+    def grants(self) -> bool:
+        return self.deceleration > 0.0
+
+    def grant(self) -> AuthorityGrant | None:
+        """The authority this command grants, or None for a heartbeat that grants nothing."""
+        if not self.grants:
+            return None
+        ramp = stop_ramp(self.ramp_start, self.deceleration, self.jerk, self.trajectory_acceleration)
+        return AuthorityGrant(self.trajectory_start, ramp, self.stopping, self.origin, self.reason)

@@ -191,3 +191,22 @@ def verify_plan(plan: Plan, rate: float = 1000.0, point_period: float = POINT_PE
         points,
         reference,
     )
+
+
+def check_stroke_with_offset(model, verified, offset: np.ndarray) -> None:
+    """OUT_OF_STROKE when the plan's axis travel, shifted by the axes' offset (12,) m from the planning model,
+    leaves a stroke (a measured merge plans from where the axes are)."""
+    low, high = model.axis_limit("stroke_min"), model.axis_limit("stroke_max")
+    peaks = verified.report.peaks
+    for values, bound, side, outside in (
+        (peaks.min_position + offset, low, "below", np.less),
+        (peaks.max_position + offset, high, "above", np.greater),
+    ):
+        beyond = outside(values, bound)
+        if beyond.any():
+            axis = int(np.argmax(beyond))
+            raise PlanningError(
+                ErrorCode.OUT_OF_STROKE,
+                f"{model.joint_names[axis]} would reach {values[axis] * 1e3:.3f} mm (with its offset "
+                f"{offset[axis] * 1e3:.3f} mm from the planning model), {side} its stroke limit {bound[axis] * 1e3:.3f} mm",
+            )

@@ -7,10 +7,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
+from merging_core.goal_tolerance import GoalTolerance
 from merging_core.kinematics import inverse_kinematics
-from merging_core.measured_correction import axes_pose, commanded_target
+from merging_core.measured_correction import axes_pose, commanded_target, correction_refusal, within_tolerance
 from merging_core.pose import Pose
 from merging_core.pose_fit import PoseFitError, covariance, fit_pose
+from merging_core.system_model import default_model_path, load_model
 from tests.cells import cells, poses_near
 
 unit = st.floats(-1.0, 1.0)
@@ -89,3 +91,22 @@ def test_too_few_targets_are_refused_naming_them():
         assert "3 fresh target(s) (t1, t2, t3): at least 4 are needed" in str(error)
     else:
         raise AssertionError("three targets were fitted")
+
+
+def test_a_correction_beyond_the_cells_limit_is_refused_naming_it():
+    metrology = load_model(default_model_path()).metrology
+    here = Pose.identity()
+    near = Pose(np.array([0.9 * metrology.correction_limit, 0.0, 0.0]), Rotation.identity())
+    far = Pose(np.array([0.0, 1.1 * metrology.correction_limit, 0.0]), Rotation.identity())
+    turned = Pose(np.zeros(3), Rotation.from_rotvec([0.0, 0.0, 1.1 * metrology.correction_angle_limit]))
+    assert correction_refusal(1, here, near, metrology) is None
+    assert "correction 2 of 2.2000 mm" in correction_refusal(2, here, far, metrology)
+    assert "exceeds the limit 2 mm" in correction_refusal(1, here, turned, metrology)
+
+
+def test_the_tolerance_holds_with_the_guard_band_of_the_uncertainty():
+    metrology = load_model(default_model_path()).metrology
+    tolerance = GoalTolerance.requested(50e-6, 1e-3)
+    band = metrology.guard_band_sigmas * np.sqrt(3.0) * 5e-6  # of a 5 um sigma
+    assert within_tolerance(tolerance, metrology, 50e-6 - band - 1e-9, 0.0, 5e-6, 0.0)
+    assert not within_tolerance(tolerance, metrology, 50e-6 - band + 1e-9, 0.0, 5e-6, 0.0)

@@ -3,12 +3,10 @@ in s)."""
 
 from __future__ import annotations
 
-import functools
-
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
 from merging_core.joint_trajectory import AxisState, JointTrajectory, ReceivedTrajectory, accept_trajectory
-from merging_core.movement_authority import AuthorityGrant
+from merging_core.movement_authority import AuthorityGrant, HeardCommand
 from merging_core.path_stop import StopCommand, StopRamp
 from merging_interfaces.msg import DriveCommand
 from merging_interfaces.msg import PathStop as PathStopMsg
@@ -61,18 +59,21 @@ def drive_command(grant: AuthorityGrant, sequence: int, stamp_ns: int, epoch_ns:
     return msg
 
 
-@functools.lru_cache(maxsize=64)
-def stop_ramp(start: float, deceleration: float, jerk: float, trajectory_acceleration: float) -> StopRamp:
-    """The StopRamp of a heard command, designed once: a driver repeats one ramp for AUTHORITY_STEP (five loops) to
-    its drives and its three peers, and designing it costs a driver's or the cell's executor ~0.1 ms per message."""
-    return StopRamp(start, deceleration, jerk, trajectory_acceleration)
+def heard_command(msg: DriveCommand, epoch_ns: int = 0) -> HeardCommand:
+    """A heard DriveCommand, times in s after epoch_ns."""
+    return HeardCommand(
+        seconds(msg.header.stamp, epoch_ns),
+        seconds(msg.trajectory_start, epoch_ns),
+        seconds(msg.ramp_start, epoch_ns),
+        msg.path_deceleration,
+        msg.path_jerk,
+        msg.trajectory_acceleration,
+        msg.stopping,
+        msg.origin,
+        msg.reason,
+    )
 
 
 def authority_grant(msg: DriveCommand, epoch_ns: int = 0) -> AuthorityGrant | None:
-    """A heard DriveCommand, times in s after epoch_ns; None for a heartbeat that grants nothing (no trajectory)."""
-    if msg.path_deceleration <= 0.0:
-        return None
-    ramp = stop_ramp(
-        seconds(msg.ramp_start, epoch_ns), msg.path_deceleration, msg.path_jerk, msg.trajectory_acceleration
-    )
-    return AuthorityGrant(seconds(msg.trajectory_start, epoch_ns), ramp, msg.stopping, msg.origin, msg.reason)
+    """A heard DriveCommand's grant, times in s after epoch_ns; None for a heartbeat that grants nothing."""
+    return heard_command(msg, epoch_ns).grant()

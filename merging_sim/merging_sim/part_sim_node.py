@@ -19,6 +19,7 @@ from merging_core.movement_authority import AuthorityGrant
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.msg import BallJointForces, DriveCommand, JointTrajectoryControllerState
+from merging_ros.backends import BACKEND_HELP, DEFAULT_BACKEND, Backend, backend_of
 from merging_ros.conversions import ball_joint_wrench, clock_epoch_ns, pose_to_msg, time_msg
 from merging_ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter
 from merging_ros.node_runner import PeriodicLoop, run_node
@@ -43,7 +44,6 @@ from .sim_faults import CANOPEN_FAULTS, parse_sim_fault
 from .simulated_cell import CellSample, SimulatedCell
 
 MAX_STEP_GAP = 30.0  # s: a longer stall of this process is not caught up (it would take seconds to integrate)
-BACKENDS = ("sim", "cia402")
 
 
 PARAMETERS = (
@@ -60,7 +60,7 @@ PARAMETERS = (
         "calibration_error", 0.0, "m: the simulated cell's ball joints and axis bases off the YAML's by up to this"
     ),
     NodeParameter("calibration_seed", 0, "of the calibration errors"),
-    NodeParameter("backend", "sim", "how the drivers reach the drives: sim (ROS topics) or cia402 (CANopen)"),
+    NodeParameter("backend", DEFAULT_BACKEND.value, BACKEND_HELP),
     NodeParameter("can_interface", "", "cia402: the python-can interface of the buses ('' = the system file's)"),
     NodeParameter("can_channels", [""], "cia402: one channel per positioner ('' = the system file's)"),
 )
@@ -85,9 +85,7 @@ class PartSimNode(Node):
         )
         values = list(parameters.initial_pose)
         initial = Pose.from_position_quaternion(values[:3], values[3:], "initial_pose")
-        if parameters.backend not in BACKENDS:
-            raise ValueError(f"backend {parameters.backend!r}: expected one of {list(BACKENDS)}")
-        self.canopen = parameters.backend == "cia402"
+        self.canopen = backend_of(parameters.backend) is Backend.CIA402
         self.cell = SimulatedCell(
             self.model,
             initial,

@@ -10,7 +10,6 @@ import pytest
 
 from merging_axis_driver.cia402_master import Cia402Error, Cia402Master
 from merging_core import cia402_profile as profile
-from merging_core.joint_trajectory import AxisState, ReceivedTrajectory, accept_trajectory
 from merging_core.movement_authority import AuthorityGrant
 from merging_core.path_stop import StopRamp
 from merging_core.planner import MergeSpec, plan_merge
@@ -19,6 +18,7 @@ from merging_core.system_model import default_model_path, load_model
 from merging_ros.node_runner import poll_until
 from merging_sim.emulated_drives import EmulatedPositionerDrives
 from merging_sim.simulated_cell import SimulatedCell
+from tests.cells import accepted_trajectories
 
 LOOP = 0.01  # s, the simulation loop's period
 
@@ -86,25 +86,6 @@ def emulated(request):
     cell.close()
 
 
-def trajectories(model, verified, start: float):
-    """The four accepted 3-axis trajectories of a plan, starting at start (s)."""
-    points = verified.report.points
-    result = []
-    for index, positioner in enumerate(model.positioners):
-        columns = slice(3 * index, 3 * index + 3)
-        received = ReceivedTrajectory(
-            positioner.joint_names,
-            start,
-            list(points.time),
-            points.axis_position[:, columns].tolist(),
-            points.axis_velocity[:, columns].tolist(),
-            points.axis_acceleration[:, columns].tolist(),
-        )
-        rest = AxisState(points.axis_position[0, columns], np.zeros(3), np.zeros(3))
-        result.append(accept_trajectory(received, positioner.joint_names, positioner.stroke, 0.0, rest))
-    return result
-
-
 LOAD_TIME = 5.0  # s from planning to the start: the four tables download meanwhile (a hang, not load, exceeds it)
 
 
@@ -143,7 +124,7 @@ def test_a_merge_executed_by_twelve_drives_from_their_tables_ends_at_the_target(
     target = Pose.from_xyz_angles(np.array([1.5, -1.0, 0.8]) * 1e-3, np.radians([0.01, 0.0, -0.01]))
     verified = plan_merge(model, MergeSpec(Pose.identity(), target))
     start = emulated.now() + LOAD_TIME
-    loaded = trajectories(model, verified, start)
+    loaded = accepted_trajectories(model, verified, start)
     for master, trajectory in zip(emulated.masters, loaded, strict=True):
         master.load(trajectory)
     assert emulated.now() < start, f"the four tables took longer than {LOAD_TIME} s to download"
@@ -221,7 +202,7 @@ def test_the_master_heartbeat_goes_on_while_its_loop_is_held_off_and_ends_when_i
 def test_a_table_is_refused_unless_the_drive_is_enabled_in_the_table_mode(emulated):
     model = emulated.model
     verified = plan_merge(model, MergeSpec(Pose.identity(), Pose.from_xyz_angles(np.array([1e-3, 0, 0]), np.zeros(3))))
-    trajectory = trajectories(model, verified, emulated.now() + 1.0)[0]
+    trajectory = accepted_trajectories(model, verified, emulated.now() + 1.0)[0]
     master = emulated.masters[0]
     master.epoch_ns = emulated.epoch_ns
     with pytest.raises(Cia402Error, match=r"drive 11 \(positioner_1_x\): table refused"):

@@ -6,14 +6,13 @@ import numpy as np
 from hypothesis import given, settings
 
 from merging_core.dynamics import axis_forces
-from merging_core.joint_trajectory import AxisState, ReceivedTrajectory, accept_trajectory
 from merging_core.movement_authority import AuthorityGrant
 from merging_core.path_stop import StopRamp
 from merging_core.planner import MergeSpec, plan_merge
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_sim.simulated_cell import SimulatedCell
-from tests.cells import merges
+from tests.cells import accepted_trajectories, merges
 
 START = 1.0  # s
 PERIOD = 0.01  # s, the node's publishing interval
@@ -24,20 +23,9 @@ def execute(model, initial, target, tail: float = 0.5):
     PERIOD intervals; per interval: its end s, mean ball-joint forces (4, 3) N, the part's CoM velocity m/s at
     the end, the internal forces (12,) N, the axis forces (4, 3) N, the pose; and the plan."""
     verified = plan_merge(model, MergeSpec(initial, target))
-    points = verified.report.points
     cell = SimulatedCell(model, initial, stiffness=1e7, damping_ratio=0.7, bandwidth=100.0)
-    for index, (drive, positioner) in enumerate(zip(cell.drives, model.positioners, strict=True)):
-        columns = slice(3 * index, 3 * index + 3)
-        received = ReceivedTrajectory(
-            positioner.joint_names,
-            START,
-            list(points.time),
-            points.axis_position[:, columns].tolist(),
-            points.axis_velocity[:, columns].tolist(),
-            points.axis_acceleration[:, columns].tolist(),
-        )
-        rest = AxisState(points.axis_position[0, columns], np.zeros(3), np.zeros(3))
-        drive.load(accept_trajectory(received, positioner.joint_names, positioner.stroke, 0.0, rest))
+    for drive, trajectory in zip(cell.drives, accepted_trajectories(model, verified, START), strict=True):
+        drive.load(trajectory)
         drive.grant(AuthorityGrant(START, StopRamp(START + verified.plan.duration + 10.0, 5.0, 100.0), False), 0.0)
     rows = []
     cell.start(START - 0.1)
