@@ -208,14 +208,10 @@ class Cia402Master:
 
     def _enable(self, k: int, node) -> None:
         """The power state machine to OPERATION ENABLED."""
-        if profile.power_state(node.sdo[profile.STATUSWORD].raw) in ("FAULT", "FAULT REACTION ACTIVE"):
+        if profile.power_state(node.sdo[profile.STATUSWORD].raw) in profile.FAULT_STATES:
             node.sdo[profile.CONTROLWORD].raw = 0
             node.sdo[profile.CONTROLWORD].raw = profile.FAULT_RESET
-        for command, state in (
-            (profile.SHUTDOWN, "READY TO SWITCH ON"),
-            (profile.SWITCH_ON, "SWITCHED ON"),
-            (profile.ENABLE_OPERATION, "OPERATION ENABLED"),
-        ):
+        for command, state in profile.ENABLE_SEQUENCE:
             node.sdo[profile.CONTROLWORD].raw = command
             deadline = time.monotonic() + STATE_TIMEOUT
             while (reached := profile.power_state(node.sdo[profile.STATUSWORD].raw)) != state:
@@ -342,7 +338,7 @@ class Cia402Master:
             return None
         for k, word in enumerate(report.statuswords):
             state = profile.power_state(word)
-            if state != "OPERATION ENABLED" or word & profile.FOLLOWING_ERROR_BIT:
+            if state is not profile.PowerState.OPERATION_ENABLED or word & profile.FOLLOWING_ERROR_BIT:
                 what = "following error" if word & profile.FOLLOWING_ERROR_BIT else state
                 return (
                     f"{self.joint_names[k]}: drive {self.nodes[k].id} reports {what} (statusword 0x{word:04X})",

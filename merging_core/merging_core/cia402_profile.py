@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import struct
 from dataclasses import dataclass
+from enum import StrEnum
 from pathlib import Path
 
 import numpy as np
@@ -76,17 +77,49 @@ SHUTDOWN, SWITCH_ON, ENABLE_OPERATION, DISABLE_VOLTAGE, QUICK_STOP = 0x06, 0x07,
 FAULT_RESET = 0x80
 HALT = 0x100  # with ENABLE_OPERATION: the authority is a coordinated stop (the drive adopts it)
 
-# statusword: (mask, value) of each power state; bit 13 following error
+
+class PowerState(StrEnum):
+    """The CiA 402 power states, named as the profile names them."""
+
+    NOT_READY_TO_SWITCH_ON = "NOT READY TO SWITCH ON"
+    SWITCH_ON_DISABLED = "SWITCH ON DISABLED"
+    READY_TO_SWITCH_ON = "READY TO SWITCH ON"
+    SWITCHED_ON = "SWITCHED ON"
+    OPERATION_ENABLED = "OPERATION ENABLED"
+    QUICK_STOP_ACTIVE = "QUICK STOP ACTIVE"
+    FAULT_REACTION_ACTIVE = "FAULT REACTION ACTIVE"
+    FAULT = "FAULT"
+
+
+# statusword: (mask, value) of each power state; bit 4 voltage enabled, bit 13 following error
 STATES = {
-    "NOT READY TO SWITCH ON": (0x4F, 0x00),
-    "SWITCH ON DISABLED": (0x4F, 0x40),
-    "READY TO SWITCH ON": (0x6F, 0x21),
-    "SWITCHED ON": (0x6F, 0x23),
-    "OPERATION ENABLED": (0x6F, 0x27),
-    "QUICK STOP ACTIVE": (0x6F, 0x07),
-    "FAULT REACTION ACTIVE": (0x4F, 0x0F),
-    "FAULT": (0x4F, 0x08),
+    PowerState.NOT_READY_TO_SWITCH_ON: (0x4F, 0x00),
+    PowerState.SWITCH_ON_DISABLED: (0x4F, 0x40),
+    PowerState.READY_TO_SWITCH_ON: (0x6F, 0x21),
+    PowerState.SWITCHED_ON: (0x6F, 0x23),
+    PowerState.OPERATION_ENABLED: (0x6F, 0x27),
+    PowerState.QUICK_STOP_ACTIVE: (0x6F, 0x07),
+    PowerState.FAULT_REACTION_ACTIVE: (0x4F, 0x0F),
+    PowerState.FAULT: (0x4F, 0x08),
 }
+VOLTAGE_ENABLED = frozenset({PowerState.SWITCHED_ON, PowerState.OPERATION_ENABLED, PowerState.QUICK_STOP_ACTIVE})
+FAULT_STATES = frozenset({PowerState.FAULT, PowerState.FAULT_REACTION_ACTIVE})
+# device control with the voltage and quick-stop bits set: command (controlword & 0x0F) -> (the states it applies
+# in, None for every state out of a fault; the state it leads to), CiA 402 transitions 2, 3, 4, 5, 6, 8, 16
+COMMANDS = {
+    SHUTDOWN: (None, PowerState.READY_TO_SWITCH_ON),
+    SWITCH_ON: (
+        frozenset({PowerState.READY_TO_SWITCH_ON, PowerState.SWITCHED_ON, PowerState.OPERATION_ENABLED}),
+        PowerState.SWITCHED_ON,
+    ),
+    ENABLE_OPERATION: (VOLTAGE_ENABLED, PowerState.OPERATION_ENABLED),
+}
+# the states bring-up walks through to operation, with the command that reaches each
+ENABLE_SEQUENCE = (
+    (SHUTDOWN, PowerState.READY_TO_SWITCH_ON),
+    (SWITCH_ON, PowerState.SWITCHED_ON),
+    (ENABLE_OPERATION, PowerState.OPERATION_ENABLED),
+)
 FAULT_BIT = 0x0008
 FOLLOWING_ERROR_BIT = 0x2000
 
@@ -137,39 +170,32 @@ def ramp_shape(rpdo) -> tuple[float, float, float]:
     )
 
 
-def power_state(statusword: int) -> str:
+def power_state(statusword: int) -> PowerState:
     """The CiA 402 power state a statusword reports."""
-    for name, (mask, value) in STATES.items():
+    for state, (mask, value) in STATES.items():
         if statusword & mask == value:
-            return name
-    return "NOT READY TO SWITCH ON"
+            return state
+    return PowerState.NOT_READY_TO_SWITCH_ON
 
 
-def statusword(state: str, following_error: bool = False) -> int:
+def statusword(state: PowerState, following_error: bool = False) -> int:
     """The statusword of a power state (bit 4 voltage enabled where the power stage is on)."""
-    word = STATES[state][1] | (0x10 if state in ("OPERATION ENABLED", "QUICK STOP ACTIVE", "SWITCHED ON") else 0)
+    word = STATES[state][1] | (0x10 if state in VOLTAGE_ENABLED else 0)
     return word | (FOLLOWING_ERROR_BIT if following_error else 0)
 
 
-def next_state(state: str, controlword: int, previous_controlword: int) -> str:
+def next_state(state: PowerState, controlword: int, previous_controlword: int) -> PowerState:
     """The drive's power state after a controlword (CiA 402 device control, transitions 2-16); a fault is left only
     on the rising edge of FAULT_RESET."""
-    if state in ("FAULT", "FAULT REACTION ACTIVE"):
+    if state in FAULT_STATES:
         rising = controlword & FAULT_RESET and not previous_controlword & FAULT_RESET
-        return "SWITCH ON DISABLED" if state == "FAULT" and rising else state
-    command = controlword & 0x8F
-    if command & 0x02 == 0:
-        return "SWITCH ON DISABLED"  # disable voltage
-    if command & 0x04 == 0:
-        return "QUICK STOP ACTIVE" if state == "OPERATION ENABLED" else "SWITCH ON DISABLED"
-    command &= 0x0F
-    if command == SHUTDOWN:
-        return "READY TO SWITCH ON"
-    if command == SWITCH_ON:
-        return "SWITCHED ON" if state in ("READY TO SWITCH ON", "OPERATION ENABLED", "SWITCHED ON") else state
-    if command == ENABLE_OPERATION:
-        return "OPERATION ENABLED" if state in ("SWITCHED ON", "OPERATION ENABLED", "QUICK STOP ACTIVE") else state
-    return state
+        return PowerState.SWITCH_ON_DISABLED if state is PowerState.FAULT and rising else state
+    if controlword & 0x02 == 0:
+        return PowerState.SWITCH_ON_DISABLED  # disable voltage (transitions 7, 9, 10, 12)
+    if controlword & 0x04 == 0:  # quick stop (transition 11; 7, 10 from the states without power)
+        return PowerState.QUICK_STOP_ACTIVE if state is PowerState.OPERATION_ENABLED else PowerState.SWITCH_ON_DISABLED
+    applies, reached = COMMANDS.get(controlword & 0x0F, (frozenset(), state))
+    return reached if applies is None or state in applies else state
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ import numpy as np
 from canopen.sdo import SdoAbortedError, SdoServer
 
 from merging_core import cia402_profile as profile
+from merging_core.cia402_profile import PowerState
 from merging_core.joint_trajectory import AxisState, JointTrajectory
 from merging_core.movement_authority import AuthorityGrant
 from merging_core.path_stop import StopRamp
@@ -166,7 +167,7 @@ class EmulatedDrive:
         self.node = canopen.LocalNode(node_id, str(profile.EDS_FILE))
         self.node.sdo = BlockSdoServer(self.node)
         self.axis, self.units, self.events, self.lock = axis, units, events, lock
-        self.state = "SWITCH ON DISABLED"
+        self.state = PowerState.SWITCH_ON_DISABLED
         self.controlword = 0
         self.following_error = False
         self.held = profile.NO_AUTHORITY  # AUTHORITY_HELD: the ramp start (s after the trajectory start) it holds
@@ -180,7 +181,7 @@ class EmulatedDrive:
 
     @property
     def executing(self) -> bool:
-        return self.state in ("OPERATION ENABLED", "FAULT REACTION ACTIVE")
+        return self.state in (PowerState.OPERATION_ENABLED, PowerState.FAULT_REACTION_ACTIVE)
 
     def _mode_ready(self) -> bool:
         store = self.node.data_store
@@ -192,7 +193,7 @@ class EmulatedDrive:
         if index == profile.CONTROLWORD:
             self._control(struct.unpack("<H", data)[0])
         elif index == profile.TRAJECTORY_TABLE:
-            if not (self.state == "OPERATION ENABLED" and self._mode_ready()):
+            if not (self.state is PowerState.OPERATION_ENABLED and self._mode_ready()):
                 raise SdoAbortedError(SDO_ABORT_STATE)
             try:
                 start_ns, times, positions, velocities, accelerations = profile.decode_table(bytes(data), self.units)
@@ -231,9 +232,11 @@ class EmulatedDrive:
     def fault(self, code: int) -> None:
         """Enter a fault with a controlled stop: EMCY, the statusword's fault bit; it keeps to its authority."""
         with self.lock:
-            if self.state in ("FAULT", "FAULT REACTION ACTIVE"):
+            if self.state in profile.FAULT_STATES:
                 return
-            self.state = "FAULT REACTION ACTIVE" if self.state == "OPERATION ENABLED" else "FAULT"
+            self.state = (
+                PowerState.FAULT_REACTION_ACTIVE if self.state is PowerState.OPERATION_ENABLED else PowerState.FAULT
+            )
         self.node.emcy.send(code, 0x01)
 
 
@@ -292,7 +295,7 @@ class EmulatedPositionerDrives:
             stopping = bool(int(rpdo[1][profile.CONTROLWORD].raw) & profile.HALT)
             if drive.trajectory_start_ns is None or not drive.executing:
                 return
-            if drive.state == "FAULT REACTION ACTIVE" and not stopping:
+            if drive.state is PowerState.FAULT_REACTION_ACTIVE and not stopping:
                 return  # a faulted drive takes no more authority, only a coordinated stop
             start = (drive.trajectory_start_ns - self.epoch_ns) * 1e-9
             ramp = StopRamp(start + float(pdo_map[profile.AUTHORITY_RAMP_START].raw), *profile.ramp_shape(rpdo))
@@ -380,8 +383,10 @@ class EmulatedPositionerDrives:
                 drive.node.emcy.send(profile.EMCY_FOLLOWING_ERROR, 0x20)
             drive.following_error = beyond
             with self.lock:
-                if drive.state == "FAULT REACTION ACTIVE" and cell.drives[3 * p + k].clock.stopped(sample.time):
-                    drive.state = "FAULT"
+                if drive.state is PowerState.FAULT_REACTION_ACTIVE and cell.drives[3 * p + k].clock.stopped(
+                    sample.time
+                ):
+                    drive.state = PowerState.FAULT
 
     def _acknowledge(self, drive: EmulatedDrive, held: float) -> None:
         """Report the authority a drive took (TPDO 3, on change)."""
