@@ -359,7 +359,7 @@ class Cia402Master:
     def _sent_ramp(self, held: float) -> StopRamp | None:
         """The ramp granted whose start (s after the trajectory start) a drive acknowledged as held: within
         ACKNOWLEDGED_WITHIN, since a drive computes it by its own arithmetic (start + offset - start is not always
-        offset in doubles: exact matching left 1 in 6 acknowledgements unmatched). Call with the lock held."""
+        offset in doubles). Call with the lock held."""
         return next((ramp for key, ramp in self.sent_ramps.items() if abs(key - held) <= ACKNOWLEDGED_WITHIN), None)
 
     def held_ramp(self) -> StopRamp | None:

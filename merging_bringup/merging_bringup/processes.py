@@ -21,14 +21,9 @@ def cpu_partition() -> tuple[set[int], set[int]]:
     """(control CPUs, other CPUs): the simulated cell, which executes the motion, runs on the last CPU this process
     may use, the recorder and clients on the rest (all CPUs on a single-CPU machine); the drivers alternate between
     the two (System) at a real-time priority above the cell's: a driver's step is bounded and its lateness is a
-    fault its peers stop on within ~150 ms, while the cell catches a delay up in simulated time (its drives keep
-    their authority through the gap). With the cell above them, and at 47 % of a core before its integration was
-    compiled, a real-time load taking 40 % of the cell's CPU (a slower machine) silenced the drivers beside it (false
-    stops, as in CI), which the sim backend's merge passed with the drivers above; the cell now takes 28 % and the
-    merge passes with 65 % of that CPU taken (cia402: 50 %).
-    The planner, at normal priority, may run on every CPU: the real-time threads preempt it, and it answers a
-    PlanMerge in the control CPU's idle time too. With all four drivers next to the cell, its bursts held them off
-    for up to ~300 ms; at normal priority the drivers joined stops late enough to brake at 2.2 x j_stop."""
+    fault its peers stop on, while the cell catches a delay up in simulated time (its drives keep their authority
+    through the gap). The planner, at normal priority, may run on every CPU: the real-time threads preempt it, and
+    it answers a PlanMerge in the control CPU's idle time too (docs/realtime.md: why, and what was measured)."""
     cpus = sorted(os.sched_getaffinity(0))
     control = {cpus[-1]}
     return control, set(cpus[:-1]) or control

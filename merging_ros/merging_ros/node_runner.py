@@ -25,8 +25,8 @@ UNTAKEABLE_MESSAGE = "Unable to convert call argument"  # rclpy could not conver
 NORMAL_PRIORITY_THREADS = ("dds.asyn", "dds.shm.wdog")
 SPIN_TIMEOUT = 0.1  # s: a spin loop checks for shutdown at least this often
 FINISH_WAIT = 10.0  # s a GracefulNode's long-running callbacks get to end after a stop signal
-# s after the stop signal: a process still shutting down then writes every thread's Python stack to its log (a
-# launcher kills it at 30 s; a recorder that closed its bag and then never exited was seen twice, not reproduced)
+# s after the stop signal: a process still shutting down then writes every thread's Python stack to its log, before
+# a launcher kills it at 30 s, so that a hang can be diagnosed
 SHUTDOWN_REPORT = 20.0
 
 
