@@ -41,6 +41,9 @@ from .report import write_report
 MISALIGNMENT_MM = (20.0, -15.0, 10.0)
 MISALIGNMENT_DEG = (0.3, -0.2, 0.25)
 SETTLE_TIME = 2.0  # s after the planned end
+# s after a coordinated stop's ramp start that the cell is still recorded, the merge's result in or not: an axis
+# whose loop lags behind the ramp comes to rest at its own pace meanwhile, and the bag shows it at rest
+STOP_RECORDED = 3.0
 CALIBRATION_ERROR_MM = 0.5  # the simulated cell's calibration errors with --measured, per coordinate (estimate)
 MEASURED_TIMEOUT = 120.0  # s for a measured merge (a move and its measurement take ~5 s each)
 ROS_LOG_LINE = re.compile(r"^\[(\w+)\] \[([0-9.]+)\] (.*)$")  # rcutils' default console format: [LEVEL] [stamp] ...
@@ -157,12 +160,12 @@ def execute_and_watch(
     def progress() -> str:
         return progress_line(client.now() - start, duration, client.part_pose, target, client.peak_internal_force)
 
-    while not result.done() and client.now() < end:
+    while not (result.done() and client.path_stop is None) and client.now() < end:
         run_injections(system, injections, client.now() - start, injected)
         if system.crashed(killed):
             raise RuntimeError(f"node process(es) ended early: {system.crashed(killed)}")
         if client.path_stop is not None:
-            end = min(end, seconds(client.path_stop.header.stamp) + SETTLE_TIME)
+            end = min(end, seconds(client.path_stop.header.stamp) + STOP_RECORDED)
         print(progress(), end="")
         time.sleep(0.1)
     print(progress())
