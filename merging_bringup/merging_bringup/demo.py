@@ -116,13 +116,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def resume_silenced(client: MergeClient, system: System, injections: list[Injection], injected: set[str]) -> None:
+def resume_silenced(client: MergeClient, system: System, injections: list[Injection], injected: set[str]) -> bool:
     """SIGCONT to every silenced process while the cell is still recorded, and wait until it publishes the present
     again: a silenced simulated cell catches up in simulated time what its drives did meanwhile (they hold on to
     their authority and the stop they were told), so the bag shows the stop that the silence caused."""
     silenced = [i for i in injections if i.kind == "silence" and f"{i.kind}:{i.target}" in injected]
     if not silenced:
-        return
+        return False
     resumed_at = client.now()
     for injection in silenced:
         system.node(injection.target).process.send_signal(signal.SIGCONT)
@@ -133,6 +133,7 @@ def resume_silenced(client: MergeClient, system: System, injections: list[Inject
             30.0,
             "the resumed simulated cell to catch up",
         )
+    return True
 
 
 def execute_and_watch(
@@ -160,7 +161,12 @@ def execute_and_watch(
     def progress() -> str:
         return progress_line(client.now() - start, duration, client.part_pose, target, client.peak_internal_force)
 
+    resumed = False
     while not (result.done() and client.path_stop is None) and client.now() < end:
+        if result.done() and not resumed:  # a stop: the merge is over, the cell recorded until end
+            resumed = True
+            if resume_silenced(client, system, injections, injected):
+                break  # a silenced simulated cell has caught the stop up: what it shows after that is its own
         run_injections(system, injections, client.now() - start, injected)
         if system.crashed(killed):
             raise RuntimeError(f"node process(es) ended early: {system.crashed(killed)}")
@@ -169,7 +175,8 @@ def execute_and_watch(
         print(progress(), end="")
         time.sleep(0.1)
     print(progress())
-    resume_silenced(client, system, injections, injected)
+    if not resumed:
+        resume_silenced(client, system, injections, injected)
     if result.done():
         executed = result.result().result
         print(f"{executed.plan.message}; {executed.error_string}")
