@@ -6,6 +6,9 @@ positioner (merging_sim.emulated_drives). For the cell it publishes the part's p
 from __future__ import annotations
 
 import collections
+import functools
+import math
+from collections.abc import Callable
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, Vector3, WrenchStamped
@@ -36,7 +39,7 @@ from merging_ros.topics import (
     frame_of,
     positioner_topic,
 )
-from merging_ros.trajectory_messages import accept_message, authority_grant
+from merging_ros.trajectory_messages import accept_message, heard_command
 
 from .calibration import calibrated_cell
 from .emulated_drives import EmulatedPositionerDrives
@@ -44,6 +47,10 @@ from .sim_faults import CANOPEN_FAULTS, parse_sim_fault
 from .simulated_cell import CellSample, SimulatedCell
 
 MAX_STEP_GAP = 30.0  # s: a longer stall of this process is not caught up (it would take seconds to integrate)
+# s: a longer stretch to integrate is a pause of this process being caught up: the cell integrates only as far as
+# every live driver's commands have been taken from the queues (the executor takes them after the loop resumes),
+# for at most CATCH_UP_WAIT s, so that its drives hear each command when it was sent, as real drives did
+CATCH_UP_GAP, CATCH_UP_WAIT = 0.05, 0.1
 
 
 PARAMETERS = (
@@ -102,7 +109,10 @@ class PartSimNode(Node):
         self.epoch_ns = clock_epoch_ns(self.get_clock().now().nanoseconds)
         self.names = [p.name for p in self.model.positioners]
         self.period = 1.0 / float(parameters.rate)
-        self.events = collections.deque()  # (positioner index, what was heard): the executor appends, the loop takes
+        # (s when sent, positioner index, what was heard) in the order heard: the executor appends, the loop takes
+        self.events = collections.deque()
+        self.heard = {}  # positioner index -> s: the stamp of the newest command of its driver
+        self.catching_up_since = None  # s: when the loop found a gap to catch up, until it is caught up
         self.started = False
         self.sequence = 0
         self.drive_state_divider = int(parameters.drive_state_divider)
@@ -173,33 +183,62 @@ class PartSimNode(Node):
             except RejectedTrajectoryError as error:
                 self.get_logger().warning(f"simulated drives of {positioner.name}: trajectory rejected: {error}")
                 return
-            self.events.append((index, trajectory))
+            # sent after its driver's newest command heard: it goes before the grants that refer to it
+            self.events.append((self.heard.get(index, 0.0), index, trajectory))
 
         return on_trajectory
 
     def _command_callback(self, index: int):
         def on_command(msg: DriveCommand) -> None:
-            grant = authority_grant(msg, self.epoch_ns)
+            heard = heard_command(msg, self.epoch_ns)
+            self.heard[index] = heard.stamp
+            grant = heard.grant()
             if grant is not None:
-                self.events.append((index, grant))
+                self.events.append((heard.stamp, index, grant))
 
         return on_command
 
-    def _take_events(self, now: float) -> None:
-        """Hand what the drivers sent since the last step to the drives, as heard at now."""
+    def _due_events(self, end: float) -> list[tuple[float, Callable[[float], None]]]:
+        """What the drivers sent up to end (s): (s, hand it to the drives then). While a gap is caught up, in the
+        order sent, each heard at the next loop instant after it was sent; else in the order heard, at the step's
+        start."""
+        catching_up = self.catching_up_since is not None
+        due, later = [], []
         for _ in range(len(self.events)):
-            index, event = self.events.popleft()
-            drive = self.cell.drives[index]
-            if isinstance(event, AuthorityGrant):
-                refused = drive.refused
-                drive.grant(event, now)
-                if drive.refused != refused:
-                    self.get_logger().warning(f"simulated drives of {self.names[index]}: {drive.refused}")
-            else:
-                drive.load(event)
-        for bus in self.buses:
-            for refusal in bus.hand_over(self.cell, now):
-                self.get_logger().warning(f"emulated {refusal}")
+            event = self.events.popleft()
+            (due if event[0] <= end or not catching_up else later).append(event)
+        self.events.extendleft(reversed(later))
+        if not catching_up:
+            return [(self.cell.time, functools.partial(self._hand_over, index, event)) for _, index, event in due]
+        due.sort(key=lambda event: event[0])
+        return [
+            (math.ceil(sent / self.period) * self.period, functools.partial(self._hand_over, index, event))
+            for sent, index, event in due
+        ]
+
+    def _hand_over(self, index: int, event, now: float) -> None:
+        """A drive takes what its driver sent, heard at now (s)."""
+        drive = self.cell.drives[index]
+        if isinstance(event, AuthorityGrant):
+            refused = drive.refused
+            drive.grant(event, now)
+            if drive.refused != refused:
+                self.get_logger().warning(f"simulated drives of {self.names[index]}: {drive.refused}")
+        else:
+            drive.load(event)
+
+    def _catch_up_end(self, now: float) -> float:
+        """s: how far to integrate. now, unless a gap is being caught up: then no further than every driver heard
+        from within heartbeat_timeout before the gap has been taken from the queues, for up to CATCH_UP_WAIT."""
+        if now - self.cell.time <= CATCH_UP_GAP:
+            self.catching_up_since = None
+            return now
+        if self.catching_up_since is None:
+            self.catching_up_since = now
+        if now - self.catching_up_since > CATCH_UP_WAIT:
+            return now
+        since = self.cell.time - self.model.supervision.heartbeat_timeout
+        return min([now, *(sent for sent in self.heard.values() if sent >= since)])
 
     def _inject_faults(self, now: float) -> None:
         for fault in self.faults:
@@ -226,11 +265,13 @@ class PartSimNode(Node):
         if start > self.cell.time:
             self.cell.start(start)  # a stall this long is not caught up
         self.longest_gap = max(self.longest_gap, now - self.cell.time)
-        self._take_events(self.cell.time)
+        end = self._catch_up_end(now)
+        events = self._due_events(end)
+        for bus in self.buses:
+            for refusal in bus.hand_over(self.cell, self.cell.time):
+                self.get_logger().warning(f"emulated {refusal}")
         self._inject_faults(self.cell.time)
-        # A pause of this process is caught up through the gap at once (the drives keep executing their authority
-        # meanwhile, as real drives would); its end is published, with the mean ball-joint forces over the gap.
-        sample = self.cell.advance(now)
+        sample = self.cell.advance(end, events)
         if sample is not None:
             self._publish(sample)
             for bus in self.buses:

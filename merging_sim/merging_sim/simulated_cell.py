@@ -11,6 +11,7 @@ simulating process is caught up by stepping the whole cell through the gap.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,7 +22,7 @@ from merging_core.pose import Pose
 from merging_core.system_model import SystemModel
 
 from .part_dynamics import CompliantPart
-from .simulated_drive import ServoLoops, SimulatedDrive
+from .simulated_drive import ServoLoops, ServoSamples, SimulatedDrive
 
 SUB_STEP = 1e-3  # s, the longest integration step (bandwidth 100 rad/s x 1 ms = 0.1 rad)
 
@@ -72,6 +73,8 @@ class SimulatedCell:
         self.step = SUB_STEP / int(np.ceil(SUB_STEP / self.part.max_step))
         self.steps = 0  # sub-steps taken since the grid's origin
         self.origin = 0.0  # s, the grid's origin
+        # (12,) the drives' demand at time: position m, velocity m/s, acceleration m/s^2
+        self.demand = (axes.copy(), np.zeros(len(axes)), np.zeros(len(axes)))
 
     def drive_of(self, axis: int) -> SimulatedDrive:
         """The drive of axis (0..11, joint_names order)."""
@@ -86,8 +89,42 @@ class SimulatedCell:
         """Put the grid's origin at now (s), before the first advance."""
         self.origin, self.steps = now, 0
 
-    def advance(self, end: float) -> CellSample | None:
-        """Integrate to the last grid instant at or before end (s); None if that is where the cell already is."""
+    def advance(self, end: float, events: Sequence[tuple[float, Callable[[float], None]]] = ()) -> CellSample | None:
+        """Integrate to the last grid instant at or before end (s), acting on each event (time s, action) in turn
+        once the cell has reached its time: action(t) with t the cell's time then (the drives hear a command when
+        it was sent, also when a pause of this process is caught up). None if the cell already is at end. The
+        sample's ball-joint forces are their mean over all of it."""
+        total, steps = np.zeros((4, 3)), 0
+        servo = None
+        for time, action in events:
+            if time > self.time and (segment := self._integrate(min(time, end))) is not None:
+                servo, count = segment
+                total, steps = total + self.part.joint_forces * count, steps + count
+            action(self.time)
+        segment = self._integrate(end)
+        if segment is not None:
+            servo, count = segment
+            total, steps = total + self.part.joint_forces * count, steps + count
+        if steps == 0:
+            return None
+        self.part.joint_forces = total / steps
+        demand_position, demand_velocity, demand_acceleration = self.demand
+        slider_force = slider_loads(self.model, servo.acceleration[-1])[0]
+        moving, internal = self.part.internal_forces()
+        return CellSample(
+            self.time,
+            *(x.reshape(4, 3) for x in (demand_position, demand_velocity, demand_acceleration)),
+            *(x[-1].reshape(4, 3) for x in (servo.position, servo.velocity, servo.acceleration)),
+            slider_force,
+            self.part.joint_forces.copy(),
+            moving,
+            internal,
+            self.part.state.pose,
+        )
+
+    def _integrate(self, end: float) -> tuple[ServoSamples, int] | None:
+        """Step drives and part to the last grid instant at or before end (s): the servo samples and the number of
+        sub-steps, None if there is none. self.demand: the drives' demand at the end."""
         count = int(np.floor((end - self.time) / self.step + 1e-9))
         if count < 1:
             return None
@@ -98,18 +135,8 @@ class SimulatedCell:
         demand_position, demand_velocity, demand_acceleration = (
             np.concatenate([demand[k] for demand in demands], axis=1) for k in range(3)
         )
+        self.demand = (demand_position[-1], demand_velocity[-1], demand_acceleration[-1])
         servo = self.servos.advance(demand_position[:-1], demand_velocity[:-1], step)
         tips = servo.position.reshape(count, 4, 3) + self.model.axis_bases
         self.part.step(tips, servo.velocity.reshape(count, 4, 3), step)
-        slider_force = slider_loads(self.model, servo.acceleration[-1])[0]
-        moving, internal = self.part.internal_forces()
-        return CellSample(
-            self.time,
-            *(x[-1].reshape(4, 3) for x in (demand_position, demand_velocity, demand_acceleration)),
-            *(x[-1].reshape(4, 3) for x in (servo.position, servo.velocity, servo.acceleration)),
-            slider_force,
-            self.part.joint_forces.copy(),
-            moving,
-            internal,
-            self.part.state.pose,
-        )
+        return servo, count

@@ -70,3 +70,42 @@ def test_the_dynamic_axis_forces_follow_the_plan_within_a_tenth_of_their_peak():
     accelerating = np.abs(plan.axis_acceleration).max(axis=1) > 1e-6
     deviation = np.abs(simulated_dynamic - planned_dynamic)[accelerating].max()
     assert deviation < 0.1 * np.abs(planned_dynamic).max(), (deviation, np.abs(planned_dynamic).max())
+
+
+@settings(max_examples=4)
+@given(merges())
+def test_a_gap_caught_up_at_once_hears_each_command_when_it_was_sent(merge):
+    """A coordinated stop heard mid-gap: one advance through the gap with the stop as an event moves the cell
+    exactly as stepping to the stop's hearing and on did, and its forces are the mean over the whole gap."""
+    model, initial, target = merge
+    verified = plan_merge(model, MergeSpec(initial, target))
+    trajectories = accepted_trajectories(model, verified, START)
+    middle = START + 0.5 * verified.plan.duration
+    stop = AuthorityGrant(START, StopRamp(middle + 0.05, 1.0, 10.0), True, "test", "a stop heard in the gap")
+    cells = []
+    for _ in range(2):
+        cell = SimulatedCell(model, initial, stiffness=1e7, damping_ratio=0.7, bandwidth=100.0)
+        for drive, trajectory in zip(cell.drives, trajectories, strict=True):
+            drive.load(trajectory)
+            drive.grant(AuthorityGrant(START, StopRamp(START + verified.plan.duration + 10.0, 5.0, 100.0), False), 0.0)
+        cell.start(START - 0.1)
+        cell.advance(middle - 0.3)
+        cells.append(cell)
+    stepped, caught_up = cells
+    begin = stepped.time
+    heard = middle + 0.013
+    first = stepped.advance(heard)
+    for drive in stepped.drives:
+        drive.grant(stop, stepped.time)
+    second = stepped.advance(middle + 1.0)
+    events = [(heard, lambda now, drive=drive: drive.grant(stop, now)) for drive in caught_up.drives]
+    sample = caught_up.advance(middle + 1.0, events)
+    assert sample.time == second.time
+    np.testing.assert_allclose(sample.position, second.position, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(caught_up.part.state.position, stepped.part.state.position, rtol=0, atol=1e-12)
+    duration_first, duration_second = first.time - begin, second.time - first.time
+    mean = (first.joint_forces * duration_first + second.joint_forces * duration_second) / (
+        duration_first + duration_second
+    )
+    np.testing.assert_allclose(sample.joint_forces, mean, rtol=0, atol=1e-6)
+    assert np.abs(sample.internal_force).max() < 20.0
