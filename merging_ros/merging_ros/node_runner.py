@@ -28,6 +28,12 @@ FINISH_WAIT = 10.0  # s a GracefulNode's long-running callbacks get to end after
 # s after the stop signal: a process still shutting down then writes every thread's Python stack to its log, before
 # a launcher kills it at 30 s, so that a hang can be diagnosed
 SHUTDOWN_REPORT = 20.0
+# s the teardown may stay blocked inside rclpy (rcl's and the middleware's fini, after the node's own threads and
+# files are done) before the process exits without it: Fast DDS 2.14 can deadlock deleting entities
+# (eProsima/Fast-DDS#6193); the operating system reclaims what it held. A launcher escalates after 5 s too.
+TEARDOWN_LIMIT = 5.0
+TEARDOWN_POLL = 0.1  # s between looks at where the main thread is
+RCLPY_DIRECTORY = str(Path(rclpy.__file__).parent)
 
 
 class GracefulNode(Node):
@@ -84,12 +90,50 @@ def run_node(make_node: Callable[[], Node], args=None, make_executor: Callable[[
                 spin_once(executor, node)
             spin_once(executor, node)  # what the finished callbacks left to publish
     finally:
+        watch = TeardownWatch(node.get_name() if node is not None else "node")
         if executor is not None:
             executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        watch.done()
         process_signals.ignore_further()
+
+
+class TeardownWatch:
+    """Watches the calling thread's teardown: once it has stayed inside directory (rclpy's) for limit s on end, writes a
+    warning and every thread's stack to stderr and exits the process with code 0 (the stop was asked for and the
+    node's own teardown has ended). Time spent in the node's own code (closing a bag) does not count."""
+
+    def __init__(self, name: str, directory: str = RCLPY_DIRECTORY, limit: float = TEARDOWN_LIMIT):
+        self.name, self.directory, self.limit = name, directory, limit
+        self.thread_id = threading.get_ident()
+        self._done = threading.Event()
+        threading.Thread(target=self._watch, name="teardown_watch", daemon=True).start()
+
+    def done(self) -> None:
+        self._done.set()
+
+    def _in_rclpy(self) -> bool:
+        frame = sys._current_frames().get(self.thread_id)
+        return frame is not None and frame.f_code.co_filename.startswith(self.directory)
+
+    def _watch(self) -> None:
+        blocked_since = None
+        while not self._done.wait(TEARDOWN_POLL):
+            if not self._in_rclpy():
+                blocked_since = None
+            elif blocked_since is None:
+                blocked_since = time.monotonic()
+            elif time.monotonic() - blocked_since >= self.limit:
+                faulthandler.cancel_dump_traceback_later()
+                sys.stderr.write(
+                    f"[WARN] [{time.time():.9f}] [{self.name}]: teardown blocked inside rclpy for "
+                    f"{self.limit:.1f} s (the middleware's fini): exiting without it; the stacks:\n"
+                )
+                faulthandler.dump_traceback(sys.stderr, all_threads=True)
+                sys.stderr.flush()
+                os._exit(0)
 
 
 def spin_once(executor: Executor, node: Node) -> None:
