@@ -66,8 +66,7 @@ def run_node(make_node: Callable[[], Node], args=None, make_executor: Callable[[
     rclpy's own signal handlers are not installed: they shut the context down under the spinning executor, whose
     next spin_once then fails to create its timeout timer. A node's destroy_node() first ends its own threads. A
     message that rclpy fails to convert is dropped and logged instead of ending the process. The objects of
-    start-up are frozen out of garbage collection, so a full collection pauses the process for ~0.01 ms instead of
-    ~14 ms (measured with a driver's imports): a control loop must not stall on them.
+    start-up are frozen out of garbage collection: a control loop must not stall on a full collection of them.
     """
     process_signals.install()
     if process_signals.stop_requested.is_set():
