@@ -196,5 +196,6 @@ def test_a_driver_not_ready_before_the_start_stops_the_cell_before_anything_move
     time.sleep(0.5)
     # its peers decide at the start (a silent peer's commands may still be on their way before it), so the others
     # move a few um in the STOP_LEAD and the ramp before they stand still again (measured 8 um)
+    print(f"the part moved {np.linalg.norm(cell.part_pose.position - before) * 1e6:.1f} um")
     assert np.linalg.norm(cell.part_pose.position - before) < 20e-6
     assert cell.peak_internal_force < 200.0, cell.peak_internal_force

@@ -115,6 +115,7 @@ def test_fault_ends_in_a_coordinated_stop_within_limits(tmp_path, fault):
         # j_stop (assert_reference_within_limits below)
         axes = stop_axes(recording, model)
         ratio = max(axis.standstill for axis in axes) / max(axis.minimum_stop for axis in axes)
+        print(f"{fault}: at rest {ratio:.4f} x the shortest stop any one axis allows")
         assert 1.0 - 1e-3 <= ratio <= 1.05, ratio
     if fault.startswith(("kill", "silence")):
         # the lost driver's (or the silent cell's) drives and the live ones stop on one ramp (measured 0 N)

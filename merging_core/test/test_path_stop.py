@@ -142,6 +142,8 @@ def test_a_tightened_stop_stays_within_the_limits_and_is_never_longer(trajectori
     )
     # measured on the default plan: <= 1.035 x the bound (where the trajectory's own acceleration changes over the
     # ramp: the jerk phases before and at the end of braking), against 1.76 x for the one-pass design
+    if shortest > 0.0:  # (at rest there is nothing to compare)
+        print(f"stop {ramp.duration:.4f} s = {ramp.duration / shortest:.4f} x the shortest any one axis allows")
     assert ramp.duration <= 1.05 * shortest + 0.003  # at rest: ~2 ms
 
 
@@ -164,6 +166,8 @@ def test_a_faults_stop_on_a_random_cell_is_within_the_limits_and_5_percent_of_th
         minimum_stop_time(v, a, sa, sj)
         for v, a, sa, sj in zip(velocity[0], acceleration[0], a_stop, j_stop, strict=True)
     )
+    if shortest > 0.0:  # (at rest there is nothing to compare)
+        print(f"stop {ramp.duration:.4f} s = {ramp.duration / shortest:.4f} x the shortest any one axis allows")
     assert shortest <= ramp.duration * (1 + 1e-6) and ramp.duration <= 1.05 * shortest + 0.003  # at rest: ~2 ms
     final = sampler(held)(ramp.clock(np.array([ramp.end_time]))[0])[0] * ramp.clock(ramp.end_time)[1]
     assert np.abs(final).max() < 1e-12

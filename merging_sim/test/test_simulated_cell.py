@@ -69,6 +69,7 @@ def test_the_dynamic_axis_forces_follow_the_plan_within_a_tenth_of_their_peak():
     simulated_dynamic = np.array([row[4].reshape(12) for row in rows]) - static
     accelerating = np.abs(plan.axis_acceleration).max(axis=1) > 1e-6
     deviation = np.abs(simulated_dynamic - planned_dynamic)[accelerating].max()
+    print(f"dynamic axis forces within {deviation / np.abs(planned_dynamic).max():.1%} of their peak")
     assert deviation < 0.1 * np.abs(planned_dynamic).max(), (deviation, np.abs(planned_dynamic).max())
 
 
