@@ -11,17 +11,17 @@ import threading
 
 import numpy as np
 from rclpy.node import Node
-from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
+from merging_core.common_clock import clock_epoch_ns, ns_at, seconds_after
 from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError
 from merging_core.movement_authority import AUTHORITY_MARGIN
 from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.msg import DriveCommand, DriverStatus, JointTrajectoryControllerState
 from merging_interfaces.msg import PathStop as PathStopMsg
 from merging_ros.backends import BACKEND_HELP, DEFAULT_BACKEND
-from merging_ros.conversions import clock_epoch_ns, seconds, time_msg
+from merging_ros.conversions import seconds, time_msg
 from merging_ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter
 from merging_ros.node_runner import PeriodicLoop, run_node
 from merging_ros.parameters import NodeParameter, declare_parameters
@@ -127,7 +127,7 @@ class AxisDriverNode(Node):
             self.get_logger().info("drives connected: accepting trajectories")
 
     def _now(self) -> float:
-        return (self.get_clock().now().nanoseconds - self.epoch_ns) * 1e-9
+        return seconds_after(self.get_clock().now().nanoseconds, self.epoch_ns)
 
     # -- what is heard (executor thread; the cia402 reports on the loop thread)
 
@@ -180,7 +180,7 @@ class AxisDriverNode(Node):
             trajectory = self._accept(msg, self.joint_names, supervisor.stroke, supervisor.measured())
             forwarded = JointTrajectoryMsg(joint_names=list(msg.joint_names), points=list(msg.points))
             forwarded.header = msg.header
-            forwarded.header.stamp = time_msg(round(trajectory.start_time * 1e9) + self.epoch_ns)
+            forwarded.header.stamp = time_msg(ns_at(trajectory.start_time, self.epoch_ns))
             self.backend.load(trajectory, forwarded)
         except (RejectedTrajectoryError, DriveLoadError) as error:
             self.get_logger().error(f"trajectory rejected: {error}")
@@ -223,7 +223,7 @@ class AxisDriverNode(Node):
             path_jerk=ramp.jerk,
             trajectory_acceleration=ramp.trajectory_acceleration,
         )
-        msg.header.stamp = Time(nanoseconds=round(ramp.start * 1e9) + self.epoch_ns).to_msg()
+        msg.header.stamp = time_msg(ns_at(ramp.start, self.epoch_ns))
         self.stop_publisher.publish(msg)
 
     def _publish_status(self, clock_now) -> None:

@@ -33,6 +33,7 @@ import canopen
 import numpy as np
 
 from merging_core import cia402_profile as profile
+from merging_core.common_clock import ns_at
 from merging_core.joint_trajectory import JointTrajectory
 from merging_core.movement_authority import AuthorityGrant
 from merging_core.path_stop import StopRamp
@@ -224,7 +225,7 @@ class Cia402Master:
 
     def load(self, trajectory: JointTrajectory) -> None:
         """Download each axis's table (the three drives at once); raises Cia402Error naming the drive."""
-        start_ns = round(trajectory.start_time * 1e9) + self.epoch_ns
+        start_ns = ns_at(trajectory.start_time, self.epoch_ns)
 
         def download(k: int) -> None:
             table = profile.encode_table(

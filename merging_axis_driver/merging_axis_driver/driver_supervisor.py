@@ -16,6 +16,7 @@ from typing import Protocol
 
 import numpy as np
 
+from merging_core.common_clock import seconds_after
 from merging_core.joint_trajectory import AxisState, JointTrajectory
 from merging_core.movement_authority import (
     AUTHORITY_MARGIN,
@@ -188,7 +189,7 @@ class DriverSupervisor:
         """Start of a control step: adopt the stops heard, extend the authority; the grant for the drives (None
         without a trajectory: the drives' command is then a heartbeat that grants nothing)."""
         self.announced, self.adopted = [], []
-        now = (now_ns - self.epoch_ns) * 1e-9
+        now = seconds_after(now_ns, self.epoch_ns)
         self.watchdog_clock.tick(now)
         self._follow_stops(now, now_ns)
         if self.trajectory is None:
@@ -203,7 +204,7 @@ class DriverSupervisor:
     def supervise(self, now_ns: int, monitor: DriveMonitor) -> list[Announcement]:
         """End of a control step, after the drives' report: supervise, advance the state; the stops decided in
         this step (to publish; self.adopted: those it began to follow)."""
-        now = (now_ns - self.epoch_ns) * 1e-9
+        now = seconds_after(now_ns, self.epoch_ns)
         self._supervise(now, now_ns, monitor)
         if self.trajectory is not None:
             self.speed_scaling = self.clock.state(now)[1]
@@ -213,7 +214,7 @@ class DriverSupervisor:
     def trajectory_time(self, now_ns: int) -> float:
         """s since the trajectory's start, -1 without one."""
         trajectory = self.trajectory
-        return -1.0 if trajectory is None else (now_ns - self.epoch_ns) * 1e-9 - trajectory.start_time
+        return -1.0 if trajectory is None else seconds_after(now_ns, self.epoch_ns) - trajectory.start_time
 
     def _stop_sampler(self, trajectory: JointTrajectory):
         """The velocity, acceleration and jerk of every axis whose trajectory shares this one's start, on the
@@ -251,8 +252,8 @@ class DriverSupervisor:
         start_ns = authority_start_ns(now_ns, self.authority_lead)
         if self.authority is None or self.authority[0] != start_ns:
             sample, a_stop, j_stop = self._stop_sampler(self.trajectory)
-            self.authority = (start_ns, design_stop((start_ns - self.epoch_ns) * 1e-9, sample, a_stop, j_stop))
-        self.clock.extend(self.authority[1], (now_ns - self.epoch_ns) * 1e-9, self.trajectory.start_time)
+            self.authority = (start_ns, design_stop(seconds_after(start_ns, self.epoch_ns), sample, a_stop, j_stop))
+        self.clock.extend(self.authority[1], seconds_after(now_ns, self.epoch_ns), self.trajectory.start_time)
 
     def _advance_state(self, now: float) -> None:
         """The state the clock implies: finished at the trajectory's end, holding at a standstill before it."""
@@ -351,7 +352,7 @@ class DriverSupervisor:
         reason, on_path = fault if fault is not None else (None, True)
         cause = StopCause.DRIVE_FAULT
         heartbeats = {
-            name: self.watchdog_clock.silence(name, (heard - self.epoch_ns) * 1e-9, now)
+            name: self.watchdog_clock.silence(name, seconds_after(heard, self.epoch_ns), now)
             for name, heard in monitor.heartbeat_times().items()
         }
         missing = {name: silence for name, silence in heartbeats.items() if silence > self.limits.heartbeat_timeout}
@@ -423,7 +424,7 @@ class DriverSupervisor:
             return
         start_ns = ramp_start_ns(now_ns, lead)
         sample, a_stop, j_stop = self._stop_sampler(self.trajectory)
-        ramp = design_stop((start_ns - self.epoch_ns) * 1e-9, sample, a_stop, j_stop, STOP_TIGHTENING)
+        ramp = design_stop(seconds_after(start_ns, self.epoch_ns), sample, a_stop, j_stop, STOP_TIGHTENING)
         self._announce(now, ramp, reason, cause)
 
     def _announce(self, now: float, ramp: StopRamp, reason: str, cause: StopCause) -> None:

@@ -8,6 +8,7 @@ from geometry_msgs.msg import Pose as PoseMsg
 from geometry_msgs.msg import WrenchStamped
 from scipy.spatial.transform import Rotation
 
+from merging_core.common_clock import seconds_after
 from merging_core.pose import Pose
 
 
@@ -25,20 +26,10 @@ def pose_to_msg(pose: Pose) -> PoseMsg:
     return msg
 
 
-EPOCH_NS = 1000 * 1_000_000_000
-
-
-def clock_epoch_ns(now_ns: int) -> int:
-    """The epoch (ns) a node keeps its times after: the clock at start-up, down to 1000 s, so that nodes share it. A
-    time computed at 1.8e9 s is off by up to ~0.1 us, a jerk over a loop period by ~2e-5 relative; after the epoch,
-    by ~1e-13 s."""
-    return now_ns // EPOCH_NS * EPOCH_NS
-
-
 def seconds(stamp, epoch_ns: int = 0) -> float:
     """builtin_interfaces Time (or Duration) in s after epoch_ns (ns), exact in integers before the conversion: a
     clock near 1.8e9 s is resolved to ~0.2 us in a float, an epoch-relative one to ~1e-14 s."""
-    return (stamp.sec * 1_000_000_000 + stamp.nanosec - epoch_ns) * 1e-9
+    return seconds_after(stamp.sec * 1_000_000_000 + stamp.nanosec, epoch_ns)
 
 
 def duration_msg(seconds: float) -> Duration:

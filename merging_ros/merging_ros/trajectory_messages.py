@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
+from merging_core.common_clock import ns_at
 from merging_core.joint_trajectory import AxisState, JointTrajectory, ReceivedTrajectory, accept_trajectory
 from merging_core.movement_authority import AuthorityGrant, HeardCommand
 from merging_core.path_stop import StopCommand, StopRamp
@@ -46,8 +47,8 @@ def drive_command(grant: AuthorityGrant, sequence: int, stamp_ns: int, epoch_ns:
     """The DriveCommand of a grant (times in s after epoch_ns), sent at stamp_ns."""
     msg = DriveCommand(
         sequence=sequence,
-        trajectory_start=time_msg(round(grant.trajectory_start * 1e9) + epoch_ns),
-        ramp_start=time_msg(round(grant.ramp.start * 1e9) + epoch_ns),
+        trajectory_start=time_msg(ns_at(grant.trajectory_start, epoch_ns)),
+        ramp_start=time_msg(ns_at(grant.ramp.start, epoch_ns)),
         path_deceleration=grant.ramp.deceleration,
         path_jerk=grant.ramp.jerk,
         trajectory_acceleration=grant.ramp.trajectory_acceleration,

@@ -25,6 +25,7 @@ from canopen.sdo import SdoAbortedError, SdoServer
 
 from merging_core import cia402_profile as profile
 from merging_core.cia402_profile import PowerState
+from merging_core.common_clock import ns_at, seconds_after
 from merging_core.joint_trajectory import AxisState, JointTrajectory
 from merging_core.movement_authority import AuthorityGrant
 from merging_core.path_stop import StopRamp
@@ -297,7 +298,7 @@ class EmulatedPositionerDrives:
                 return
             if drive.state is PowerState.FAULT_REACTION_ACTIVE and not stopping:
                 return  # a faulted drive takes no more authority, only a coordinated stop
-            start = (drive.trajectory_start_ns - self.epoch_ns) * 1e-9
+            start = seconds_after(drive.trajectory_start_ns, self.epoch_ns)
             ramp = StopRamp(start + float(pdo_map[profile.AUTHORITY_RAMP_START].raw), *profile.ramp_shape(rpdo))
             grant = AuthorityGrant(start, ramp, stopping, f"node {drive.node.id}", "halt" if stopping else "")
             self.events.append((drive.axis, grant))
@@ -364,7 +365,7 @@ class EmulatedPositionerDrives:
         SYNC; a drive whose following error leaves its window (0x6065) sets statusword bit 13 and raises EMCY once;
         a drive in fault reaction that stands still goes to FAULT."""
         p = self.positioner
-        time_ns = self.epoch_ns + round(sample.time * 1e9)
+        time_ns = ns_at(sample.time, self.epoch_ns)
         with self.lock:
             for k, drive in enumerate(self.drives):
                 drive.sample = DriveSample(
@@ -399,7 +400,7 @@ class EmulatedPositionerDrives:
     def _trajectory(self, table: TableDownload, rest: float) -> JointTrajectory:
         """A downloaded table as the axis's trajectory; rest (m): where the axis holds before its start."""
         return JointTrajectory(
-            (table.start_ns - self.epoch_ns) * 1e-9,
+            seconds_after(table.start_ns, self.epoch_ns),
             table.times,
             table.positions[:, None],
             table.velocities[:, None],

@@ -17,13 +17,14 @@ from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from merging_core import cia402_profile
+from merging_core.common_clock import clock_epoch_ns, ns_at, seconds_after
 from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError
 from merging_core.movement_authority import AuthorityGrant
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
 from merging_interfaces.msg import BallJointForces, DriveCommand, JointTrajectoryControllerState
 from merging_ros.backends import BACKEND_HELP, DEFAULT_BACKEND, Backend, backend_of
-from merging_ros.conversions import ball_joint_wrench, clock_epoch_ns, pose_to_msg, time_msg
+from merging_ros.conversions import ball_joint_wrench, pose_to_msg, time_msg
 from merging_ros.diagnostics import ERROR, OK, WARN, DiagnosticsReporter
 from merging_ros.node_runner import PeriodicLoop, run_node
 from merging_ros.parameters import NodeParameter, declare_parameters
@@ -170,7 +171,7 @@ class PartSimNode(Node):
         return buses
 
     def _now(self) -> float:
-        return (self.get_clock().now().nanoseconds - self.epoch_ns) * 1e-9
+        return seconds_after(self.get_clock().now().nanoseconds, self.epoch_ns)
 
     def _trajectory_callback(self, index: int, positioner):
         """A positioner's drives buffer the trajectory its driver accepted and forwarded."""
@@ -298,7 +299,7 @@ class PartSimNode(Node):
         )
 
     def _publish(self, sample: CellSample) -> None:
-        stamp = time_msg(round(sample.time * 1e9) + self.epoch_ns)
+        stamp = time_msg(ns_at(sample.time, self.epoch_ns))
         if self.sequence % self.drive_state_divider == 0:
             for index, publisher in enumerate(self.state_publishers):
                 publisher.publish(self._drive_state(index, sample, stamp))
