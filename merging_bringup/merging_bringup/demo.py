@@ -44,6 +44,9 @@ SETTLE_TIME = 2.0  # s after the planned end
 # s after a coordinated stop's ramp start that the cell is still recorded, the merge's result in or not: an axis
 # whose loop lags behind the ramp comes to rest at its own pace meanwhile, and the bag shows it at rest
 STOP_RECORDED = 3.0
+# s of the present recorded from the part and every positioner after a silenced simulated cell resumes: it catches
+# the silence up at once, its cia402 drives answer the SYNCs again some SYNCs later
+RESUMED_RECORDED = 0.5
 CALIBRATION_ERROR_MM = 0.5  # the simulated cell's calibration errors with --measured, per coordinate (estimate)
 MEASURED_TIMEOUT = 120.0  # s for a measured merge (a move and its measurement take ~5 s each)
 ROS_LOG_LINE = re.compile(r"^\[(\w+)\] \[([0-9.]+)\] (.*)$")  # rcutils' default console format: [LEVEL] [stamp] ...
@@ -117,9 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def resume_silenced(client: MergeClient, system: System, injections: list[Injection], injected: set[str]) -> bool:
-    """SIGCONT to every silenced process while the cell is still recorded, and wait until it publishes the present
-    again: a silenced simulated cell catches up in simulated time what its drives did meanwhile (they hold on to
-    their authority and the stop they were told), so the bag shows the stop that the silence caused."""
+    """SIGCONT to every silenced process while the cell is still recorded; a silenced simulated cell catches up in
+    simulated time what its drives did meanwhile (they hold on to their authority and the stop they were told), and
+    the cell is recorded until the part and every positioner show RESUMED_RECORDED s of the present, so the bag
+    shows the stop that the silence caused. True when a process was resumed."""
     silenced = [i for i in injections if i.kind == "silence" and f"{i.kind}:{i.target}" in injected]
     if not silenced:
         return False
@@ -128,11 +132,15 @@ def resume_silenced(client: MergeClient, system: System, injections: list[Inject
         system.node(injection.target).process.send_signal(signal.SIGCONT)
         print(f"resumed {injection.target}")
     if any(i.target == "part_sim" for i in silenced):
-        client.wait_until(
-            lambda: client.part_pose_msg is not None and seconds(client.part_pose_msg.header.stamp) >= resumed_at,
-            30.0,
-            "the resumed simulated cell to catch up",
-        )
+        shown = resumed_at + RESUMED_RECORDED
+
+        def caught_up() -> bool:
+            pose = client.part_pose_msg
+            if pose is None or len(client.joint_state_stamps) < len(system.model.positioners):
+                return False
+            return min(*client.joint_state_stamps.values(), seconds(pose.header.stamp)) >= shown
+
+        client.wait_until(caught_up, 30.0, f"every positioner's joint_states {RESUMED_RECORDED} s after the resume")
     return True
 
 
@@ -260,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
     outcome = 1
     killed = {i.target for i in injections if i.kind == "kill"}
     try:
-        client = MergeClient()
+        client = MergeClient(positioners=[p.name for p in model.positioners])
         client.wait_ready([p.name for p in model.positioners])
         if system.panel_address is not None:
             print(f"operator panel: {system.panel_address}")

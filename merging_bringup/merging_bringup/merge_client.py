@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import rclpy
@@ -13,12 +13,13 @@ from rclpy.action import ActionClient
 from rclpy.action.client import ClientGoalHandle
 from rclpy.experimental import EventsExecutor
 from rclpy.task import Future
+from sensor_msgs.msg import JointState
 
 from merging_core.pose import Pose
 from merging_interfaces.action import ExecuteMerge
 from merging_interfaces.msg import BallJointForces, MergePlan, PathStop
 from merging_interfaces.srv import PlanMerge
-from merging_ros.conversions import pose_from_msg
+from merging_ros.conversions import pose_from_msg, seconds
 from merging_ros.node_runner import SPIN_TIMEOUT, poll_until
 from merging_ros.topics import (
     BALL_JOINT_FORCES_TOPIC,
@@ -38,7 +39,8 @@ from merging_ros.topics import (
 class MergeClient:
     """An operator's client of the cell in namespace: plans, executions, and what the cell reports."""
 
-    def __init__(self, name: str = "merging_operator", namespace: str = "/"):
+    def __init__(self, name: str = "merging_operator", namespace: str = "/", positioners: Sequence[str] = ()):
+        """positioners: those whose joint_states to follow (joint_state_stamps)."""
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node(name, namespace=namespace, context=self.context)
@@ -49,6 +51,11 @@ class MergeClient:
         self.node.create_subscription(PathStop, PATH_STOP_TOPIC, self._on_path_stop, 10)
         self.node.create_subscription(PoseStamped, PART_POSE_TOPIC, self._on_pose, 10)
         self.node.create_subscription(BallJointForces, BALL_JOINT_FORCES_TOPIC, self._on_forces, 10)
+        self.joint_state_stamps: dict[str, float] = {}  # positioner -> s of the common clock of its newest joint_states
+        for positioner in positioners:
+            self.node.create_subscription(
+                JointState, positioner_topic(positioner, JOINT_STATES_TOPIC), self._joint_state_callback(positioner), 10
+            )
         self.plan_client = self.node.create_client(PlanMerge, PLAN_MERGE_SERVICE, qos_profile=SERVICE_QOS)
         self.execute_client = ActionClient(self.node, ExecuteMerge, EXECUTE_MERGE_ACTION)
         self.executor = EventsExecutor(context=self.context)
@@ -96,6 +103,12 @@ class MergeClient:
     def _on_path_stop(self, msg: PathStop) -> None:
         if self.path_stop is None and msg.path_deceleration > 0.0:  # a request is not yet a stop
             self.path_stop = msg
+
+    def _joint_state_callback(self, positioner: str):
+        def on_joint_state(msg: JointState) -> None:
+            self.joint_state_stamps[positioner] = seconds(msg.header.stamp)
+
+        return on_joint_state
 
     def _on_forces(self, msg: BallJointForces) -> None:
         self.peak_internal_force = max(self.peak_internal_force, msg.peak_internal_force)
