@@ -15,6 +15,7 @@ from merging_bringup.bag_reader import read_recording
 from merging_bringup.can_log import read_can_logs
 from merging_bringup.report import executed_plan
 from merging_core import cia402_profile as profile
+from merging_core.canopen_config import load_canopen
 from merging_core.system_model import default_model_path, load_model
 from merging_ros.conversions import seconds
 from tests.bag_checks import (
@@ -104,7 +105,7 @@ def test_the_can_logs_show_sync_pdos_and_heartbeats_of_every_drive(cia402_run):
     gap as long as the drivers' heartbeat timeout, a heartbeat missing for that long."""
     _, bag = cia402_run
     model = load_model(default_model_path())
-    config, timeout = model.canopen, model.supervision.heartbeat_timeout
+    config, timeout = load_canopen(default_model_path()), model.supervision.heartbeat_timeout
     recording = read_recording(bag)
     event = executed_plan(recording)
     start, duration = seconds(event.plan.start_time), seconds(event.plan.duration)

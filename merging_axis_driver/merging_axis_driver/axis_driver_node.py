@@ -86,6 +86,7 @@ class AxisDriverNode(Node):
             parameters.backend,
             self,
             model,
+            parameters.system_file,
             index,
             parameters.can_interface,
             parameters.can_channel,

@@ -13,6 +13,7 @@ from typing import Protocol
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
+from merging_core.canopen_config import Canopen, load_canopen
 from merging_core.joint_trajectory import JointTrajectory
 from merging_core.movement_authority import AuthorityGrant
 from merging_core.path_stop import StopRamp
@@ -113,9 +114,9 @@ class Cia402Drives:
     name = Backend.CIA402
     watches_bus = True
 
-    def __init__(self, node: Node, model: SystemModel, index: int, interface: str, channel: str, epoch_ns: int,
-                 on_report: ReportCallback, on_failure: Callable[[str], None]):  # fmt: skip
-        config, supervision = model.canopen, model.supervision
+    def __init__(self, node: Node, model: SystemModel, config: Canopen, index: int, interface: str, channel: str,
+                 epoch_ns: int, on_report: ReportCallback, on_failure: Callable[[str], None]):  # fmt: skip
+        supervision = model.supervision
         self.node, self.on_report, self.on_failure = node, on_report, on_failure
         self.joint_names = model.positioners[index].joint_names
         self.master = Cia402Master(
@@ -192,9 +193,12 @@ class Cia402Drives:
         self.master.close()
 
 
-def drive_backend(name: str, node: Node, model: SystemModel, index: int, interface: str, channel: str,
-                  epoch_ns: int, on_report: ReportCallback, on_failure: Callable[[str], None]) -> DriveBackend:  # fmt: skip
-    """The backend named name (ValueError naming it and the choices otherwise)."""
+def drive_backend(name: str, node: Node, model: SystemModel, system_file: str, index: int, interface: str,
+                  channel: str, epoch_ns: int, on_report: ReportCallback,
+                  on_failure: Callable[[str], None]) -> DriveBackend:  # fmt: skip
+    """The backend named name (ValueError naming it and the choices otherwise); cia402 reads its bus settings from
+    system_file (the canopen section)."""
     if backend_of(name) is Backend.CIA402:
-        return Cia402Drives(node, model, index, interface, channel, epoch_ns, on_report, on_failure)
+        config = load_canopen(system_file)
+        return Cia402Drives(node, model, config, index, interface, channel, epoch_ns, on_report, on_failure)
     return SimulatedDrives(node, on_report)

@@ -17,6 +17,7 @@ from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from merging_core import cia402_profile
+from merging_core.canopen_config import load_canopen
 from merging_core.common_clock import clock_epoch_ns, ns_at, seconds_after
 from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError
 from merging_core.movement_authority import AuthorityGrant
@@ -157,7 +158,7 @@ class PartSimNode(Node):
 
     def _connect_buses(self, parameters) -> list[EmulatedPositionerDrives]:
         """The emulated CiA 402 drives, one bus per positioner."""
-        config = self.model.canopen
+        config = load_canopen(parameters.system_file)
         interface = parameters.can_interface or config.interface
         channels = [channel for channel in parameters.can_channels if channel] or list(config.channels)
         if len(channels) != len(self.names):

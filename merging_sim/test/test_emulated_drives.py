@@ -10,6 +10,7 @@ import pytest
 
 from merging_axis_driver.cia402_master import Cia402Error, Cia402Master
 from merging_core import cia402_profile as profile
+from merging_core.canopen_config import load_canopen
 from merging_core.movement_authority import AuthorityGrant
 from merging_core.path_stop import StopRamp
 from merging_core.planner import MergeSpec, plan_merge
@@ -29,7 +30,7 @@ class EmulatedCell:
 
     def __init__(self, model, initial: Pose, channel: str):
         self.model, self.epoch_ns = model, time.time_ns()
-        config = model.canopen
+        config = load_canopen(default_model_path())
         self.cell = SimulatedCell(model, initial, 1e7, 0.7, 100.0, axes_per_drive=1)
         self.buses, self.masters = [], []
         for index, (positioner, node_ids) in enumerate(zip(model.positioners, config.node_ids, strict=True)):
