@@ -63,3 +63,69 @@ def test_the_readme_fits_on_a_screen_and_links_every_document():
     assert len(readme.splitlines()) <= README_LINES, f"README.md: {len(readme.splitlines())} lines > {README_LINES}"
     unlinked = [d.name for d in sorted((ROOT / "docs").glob("*.md")) if f"(docs/{d.name})" not in readme]
     assert not unlinked, f"docs/ documents the README does not link: {unlinked}"
+
+
+# modules without a test_<module>.py of their own, and the test that exercises them: the nodes and tools in real
+# processes (system tests), the core's internals through the algorithm they serve
+TESTED_ELSEWHERE = {
+    "merging_axis_driver/axis_driver_node.py": "tests/test_two_processes.py",
+    "merging_axis_driver/cia402_master.py": "merging_sim/test/test_emulated_drives.py",
+    "merging_axis_driver/drive_backends.py": "tests/test_cia402.py",
+    "merging_bringup/bag_play.py": "tests/test_merge_end_to_end.py",
+    "merging_bringup/bag_reader.py": "tests/test_bag_checks.py",
+    "merging_bringup/bag_recover.py": "tests/test_faults.py",
+    "merging_bringup/bringup.py": "tests/test_cli_input.py",
+    "merging_bringup/can_log.py": "tests/test_cia402.py",
+    "merging_bringup/cell_view_node.py": "tests/test_merge_end_to_end.py",
+    "merging_bringup/demo.py": "tests/test_faults.py",
+    "merging_bringup/merge_client.py": "tests/test_execute_action.py",
+    "merging_bringup/processes.py": "tests/test_shutdown.py",
+    "merging_bringup/recorder_node.py": "tests/test_merge_end_to_end.py",
+    "merging_bringup/request_cli.py": "tests/test_cli_input.py",
+    "merging_core/cli_arguments.py": "tests/test_cli_input.py",
+    "merging_core/errors.py": "merging_core/test/test_planner.py",
+    "merging_core/force_terms.py": "merging_core/test/test_envelope_scaling.py",
+    "merging_core/geodesic_path.py": "merging_core/test/test_path_warp.py",
+    "merging_core/merge_spec.py": "merging_core/test/test_planner.py",
+    "merging_core/plan.py": "merging_core/test/test_dynamics.py",
+    "merging_core/pose_fit.py": "merging_core/test/test_measured_correction.py",
+    "merging_core/time_scaling.py": "merging_core/test/test_envelope_scaling.py",
+    "merging_core/trajectory_interpolation.py": "merging_core/test/test_joint_trajectory.py",
+    "merging_metrology/pose_estimator_node.py": "tests/test_measured_alignment.py",
+    "merging_panel/panel_node.py": "tests/test_panel.py",
+    "merging_panel/plan_summary.py": "tests/test_panel.py",
+    "merging_panel/web_server.py": "tests/test_panel.py",
+    "merging_planner_node/measured_merge.py": "tests/test_measured_alignment.py",
+    "merging_planner_node/merge_action.py": "tests/test_execute_action.py",
+    "merging_planner_node/merge_execution.py": "tests/test_execute_action.py",
+    "merging_planner_node/plan_messages.py": "tests/test_planner_service.py",
+    "merging_planner_node/planner_node.py": "tests/test_planner_service.py",
+    "merging_ros/conversions.py": "merging_ros/test/test_trajectory_messages.py",
+    "merging_ros/diagnostics.py": "tests/test_merge_end_to_end.py",
+    "merging_ros/listener.py": "tests/test_planner_service.py",
+    "merging_ros/process_signals.py": "tests/test_shutdown.py",
+    "merging_ros/topics.py": "tests/test_graph_changes.py",
+    "merging_sim/can_bus_host.py": "tests/test_cia402.py",
+    "merging_sim/laser_tracker_node.py": "tests/test_measured_alignment.py",
+    "merging_sim/part_sim_node.py": "tests/test_two_processes.py",
+}
+
+
+def test_every_module_has_its_own_test_or_names_the_one_that_exercises_it():
+    files = set(tracked_files())
+    modules = sorted(
+        f"{parts[0]}/{parts[2]}"
+        for parts in (Path(f).parts for f in files)
+        if len(parts) == 3
+        and parts[0] == parts[1]
+        and parts[0].startswith("merging_")
+        and parts[2].endswith(".py")
+        and parts[2] != "__init__.py"
+    )
+    own = {m for m in modules if f"{m.split('/')[0]}/test/test_{m.split('/')[1]}" in files}
+    assert not sorted(set(TESTED_ELSEWHERE) & own), "has its own test now: drop it from TESTED_ELSEWHERE"
+    assert not sorted(set(TESTED_ELSEWHERE) - set(modules)), "TESTED_ELSEWHERE names modules that do not exist"
+    untested = [m for m in modules if m not in own and m not in TESTED_ELSEWHERE]
+    assert not untested, f"modules with neither a test_<module>.py nor an entry in TESTED_ELSEWHERE: {untested}"
+    missing = sorted(test for test in TESTED_ELSEWHERE.values() if test not in files)
+    assert not missing, f"TESTED_ELSEWHERE names tests that do not exist: {missing}"

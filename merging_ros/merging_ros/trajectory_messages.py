@@ -73,8 +73,3 @@ def heard_command(msg: DriveCommand, epoch_ns: int = 0) -> HeardCommand:
         msg.origin,
         msg.reason,
     )
-
-
-def authority_grant(msg: DriveCommand, epoch_ns: int = 0) -> AuthorityGrant | None:
-    """A heard DriveCommand's grant, times in s after epoch_ns; None for a heartbeat that grants nothing."""
-    return heard_command(msg, epoch_ns).grant()
