@@ -20,8 +20,8 @@ from merging_core.path_stop import StopRamp
 from merging_core.system_model import SystemModel
 from merging_interfaces.msg import JointTrajectoryControllerState
 from merging_ros.backends import Backend, backend_of
-from merging_ros.conversions import time_msg
 from merging_ros.topics import DRIVE_COMMAND_TOPIC, DRIVE_STATE_TOPIC, DRIVE_TRAJECTORY_TOPIC, STATE_QOS, TRAJECTORY_QOS
+from merging_ros.trajectory_messages import drive_state
 
 from .cia402_master import Cia402Error, Cia402Master, DriveReport
 from .driver_supervisor import DriveMonitor
@@ -163,17 +163,8 @@ class Cia402Drives:
 
     def controller_state(self, report: DriveReport) -> JointTrajectoryControllerState:
         """The drives' answers to a SYNC as the report the simulated drives send on drive/state."""
-        state = JointTrajectoryControllerState(joint_names=self.joint_names, speed_scaling_factor=1.0)
-        state.header.stamp = time_msg(report.stamp_ns)
         demand = (report.demand, report.demand_velocity, report.demand_acceleration)
-        for point in (state.reference, state.output):
-            point.positions, point.velocities, point.accelerations = (x.tolist() for x in demand)
-        feedback = state.feedback
-        feedback.positions, feedback.velocities = report.actual.tolist(), report.velocity.tolist()
-        feedback.effort = report.force.tolist()
-        state.error.positions = (report.demand - report.actual).tolist()
-        state.error.velocities = (report.demand_velocity - report.velocity).tolist()
-        return state
+        return drive_state(self.joint_names, report.stamp_ns, demand, (report.actual, report.velocity), report.force)
 
     def drive_fault(self) -> tuple[str, bool] | None:
         return self.master.drive_fault()

@@ -3,6 +3,7 @@ in s)."""
 
 from __future__ import annotations
 
+import numpy as np
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
 from merging_core.common_clock import ns_at
@@ -10,6 +11,7 @@ from merging_core.joint_trajectory import AxisState, JointTrajectory, ReceivedTr
 from merging_core.movement_authority import AuthorityGrant, HeardCommand
 from merging_core.path_stop import StopCommand, StopRamp
 from merging_interfaces.msg import DriveCommand
+from merging_interfaces.msg import JointTrajectoryControllerState as ControllerState
 from merging_interfaces.msg import PathStop as PathStopMsg
 
 from .conversions import seconds, time_msg
@@ -73,3 +75,20 @@ def heard_command(msg: DriveCommand, epoch_ns: int = 0) -> HeardCommand:
         msg.origin,
         msg.reason,
     )
+
+
+def drive_state(joint_names: list[str], stamp_ns: int, demand: tuple, actual: tuple, force) -> ControllerState:
+    """A positioner's drives as a CiA 402 drive reports itself, on drive/state: demand (position demand value) as
+    reference and output, actual (position, velocity and, where measured, acceleration) with the axis force
+    (torque actual, in N) as feedback, and the following error. demand: (3,) m, m/s, m/s^2; force (3,) N."""
+    state = ControllerState(joint_names=joint_names, speed_scaling_factor=1.0)
+    state.header.stamp = time_msg(stamp_ns)
+    fields = ("positions", "velocities", "accelerations")
+    for point in (state.reference, state.output):
+        for field, values in zip(fields, demand, strict=True):
+            setattr(point, field, np.asarray(values, dtype=float).tolist())
+    for field, values, wanted in zip(fields, actual, demand, strict=False):
+        setattr(state.feedback, field, np.asarray(values, dtype=float).tolist())
+        setattr(state.error, field, (np.asarray(wanted, dtype=float) - values).tolist())
+    state.feedback.effort = np.asarray(force, dtype=float).tolist()
+    return state

@@ -9,7 +9,7 @@ from merging_core.movement_authority import AuthorityGrant
 from merging_core.path_stop import StopRamp
 from merging_interfaces.msg import PathStop
 from merging_ros.conversions import time_msg
-from merging_ros.trajectory_messages import drive_command, heard_command, stop_command
+from merging_ros.trajectory_messages import drive_command, drive_state, heard_command, stop_command
 
 NOW_NS = st.integers(1_700_000_000 * 10**9, 2_000_000_000 * 10**9)
 
@@ -37,3 +37,22 @@ def test_a_stop_request_carries_no_ramp_and_a_stop_its_own():
     msg.header.stamp = time_msg(1_800_000_012_500_000_000)
     stop = stop_command(msg, 1_800_000_000 * 10**9)
     assert stop.ramp.start == 12.5 and stop.ramp.deceleration == 4.0 and stop.ramp.jerk == 80.0
+
+
+def test_a_drive_state_carries_demand_actual_force_and_the_following_error():
+    demand = ([0.1, 0.2, 0.3], [0.01, 0.0, -0.01], [0.0, 0.001, 0.0])
+    joints = ["positioner_1_x", "positioner_1_y", "positioner_1_z"]
+    simulated = drive_state(
+        joints,
+        1_800_000_000_250_000_000,
+        demand,
+        ([0.1, 0.2, 0.2999], [0.01, 0.0, -0.011], [0.0, 0.0, 0.0]),
+        [1.0, 2.0, 3.0],
+    )
+    assert simulated.joint_names == joints and simulated.header.stamp.nanosec == 250_000_000
+    assert list(simulated.reference.positions) == list(simulated.output.positions) == demand[0]
+    assert list(simulated.feedback.effort) == [1.0, 2.0, 3.0]
+    assert abs(simulated.error.positions[2] - 1e-4) < 1e-12 and abs(simulated.error.velocities[2] - 1e-3) < 1e-12
+    assert len(simulated.error.accelerations) == 3
+    measured = drive_state(joints, 0, demand, ([0.1, 0.2, 0.3], [0.01, 0.0, -0.01]), [0.0, 0.0, 0.0])
+    assert len(measured.feedback.accelerations) == 0 and len(measured.error.accelerations) == 0  # none measured

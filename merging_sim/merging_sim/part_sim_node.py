@@ -14,7 +14,6 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped, Vector3, WrenchStamped
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
-from trajectory_msgs.msg import JointTrajectoryPoint
 
 from merging_core import cia402_profile
 from merging_core.canopen_config import load_canopen
@@ -41,7 +40,7 @@ from merging_ros.topics import (
     frame_of,
     positioner_topic,
 )
-from merging_ros.trajectory_messages import accept_message, heard_command
+from merging_ros.trajectory_messages import accept_message, drive_state, heard_command
 
 from .calibration import calibrated_cell
 from .emulated_drives import EmulatedPositionerDrives
@@ -73,15 +72,6 @@ PARAMETERS = (
     NodeParameter("can_interface", "", "cia402: the python-can interface of the buses ('' = the system file's)"),
     NodeParameter("can_channels", [""], "cia402: one channel per positioner ('' = the system file's)"),
 )
-
-
-def _point(position, velocity, acceleration, effort=None) -> JointTrajectoryPoint:
-    point = JointTrajectoryPoint(
-        positions=position.tolist(), velocities=velocity.tolist(), accelerations=acceleration.tolist()
-    )
-    if effort is not None:
-        point.effort = effort.tolist()
-    return point
 
 
 class PartSimNode(Node):
@@ -300,10 +290,18 @@ class PartSimNode(Node):
         )
 
     def _publish(self, sample: CellSample) -> None:
-        stamp = time_msg(ns_at(sample.time, self.epoch_ns))
+        stamp_ns = ns_at(sample.time, self.epoch_ns)
+        stamp = time_msg(stamp_ns)
         if self.sequence % self.drive_state_divider == 0:
             for index, publisher in enumerate(self.state_publishers):
-                publisher.publish(self._drive_state(index, sample, stamp))
+                demand = (
+                    sample.demand_position[index],
+                    sample.demand_velocity[index],
+                    sample.demand_acceleration[index],
+                )
+                actual = (sample.position[index], sample.velocity[index], sample.acceleration[index])
+                joints = self.model.positioners[index].joint_names
+                publisher.publish(drive_state(joints, stamp_ns, demand, actual, sample.axis_force[index]))
         pose = PoseStamped(pose=pose_to_msg(sample.pose))
         pose.header.stamp, pose.header.frame_id = stamp, "world"
         self.pose_publisher.publish(pose)
@@ -321,20 +319,6 @@ class PartSimNode(Node):
         self.forces_publisher.publish(msg)
         for name, force, publisher in zip(self.names, sample.joint_forces, self.wrench_publishers, strict=True):
             publisher.publish(ball_joint_wrench(force, sample.pose.rotation, stamp, frame_of(name, "ball_joint")))
-
-    def _drive_state(self, index: int, sample: CellSample, stamp) -> JointTrajectoryControllerState:
-        """A positioner's drives as a CiA 402 drive reports itself: demand (position demand value), actual position
-        and velocity, the axis force (torque actual, in N) and the following error."""
-        positioner = self.model.positioners[index]
-        state = JointTrajectoryControllerState(joint_names=positioner.joint_names, speed_scaling_factor=1.0)
-        state.header.stamp = stamp
-        demand = (sample.demand_position[index], sample.demand_velocity[index], sample.demand_acceleration[index])
-        actual = (sample.position[index], sample.velocity[index], sample.acceleration[index])
-        state.reference = _point(*demand)
-        state.output = _point(*demand)
-        state.feedback = _point(*actual, effort=sample.axis_force[index])
-        state.error = _point(*(d - a for d, a in zip(demand, actual, strict=True)))
-        return state
 
     def destroy_node(self):
         self.loop.stop()
