@@ -91,9 +91,10 @@ def test_sigint_to_a_running_cell_exits_every_node_cleanly(tmp_path, moment):
             ramp_start = seconds(client.path_stop.header.stamp)
             client.wait_until(lambda: client.now() >= ramp_start, 10.0, "the stop's ramp start")
         elif moment == "during a service call":
-            # a plan with a slow creep takes the planner seconds to verify (1 kHz over ~1000 s): SIGINT comes once
+            # a plan with a slow creep takes the planner seconds to verify (1 kHz over ~2500 s, long enough that a loaded
+            # machine does not answer it between the check below and the SIGINT): SIGINT comes once
             # it is seen computing, and the answer has not come
-            request = merge_request("time_optimal", 0.005, 0.000005)
+            request = merge_request("time_optimal", 0.005, 0.000002)
             request.request.execute = False
             planner = psutil.Process(system.node("planner").process.pid)
             busy = planner.cpu_times().user
