@@ -6,9 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
-from .config_fields import ConfigError, mapping, read_settings, setting
+from .config_fields import ConfigError, load_section, mapping, read_settings, setting
 
 DEFAULT_NODE_IDS = ((11, 12, 13), (21, 22, 23), (31, 32, 33), (41, 42, 43))
 
@@ -62,13 +60,4 @@ def canopen_from_dict(fields: dict) -> Canopen:
 
 def load_canopen(path: str | Path) -> Canopen:
     """The canopen section of a system YAML file (defaults without one); ConfigError naming the file and key."""
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-        return canopen_from_dict(mapping(data, "<root>").get("canopen", {}))
-    except OSError as error:
-        raise ConfigError(f"{path}: cannot read ({error.strerror})") from error
-    except yaml.YAMLError as error:
-        raise ConfigError(f"{path}: not valid YAML ({error})") from error
-    except ConfigError as error:
-        raise ConfigError(f"{path}: {error}") from error
+    return load_section(path, lambda data: canopen_from_dict(mapping(data, "<root>").get("canopen", {})))

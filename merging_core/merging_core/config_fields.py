@@ -5,8 +5,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
+import yaml
 
 
 class ConfigError(ValueError):
@@ -82,3 +85,18 @@ def read_settings(cls, fields: dict, key: str, allowed: tuple[str, ...] = ()) ->
         else:
             values[field.name] = number(value, name, positive=check == "positive", nonnegative=check == "nonnegative")
     return values
+
+
+def load_section(path: str | Path, read: Callable[[dict], object]):
+    """read(the parsed system YAML file); ConfigError naming the file, and the key read names."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read ({error.strerror})") from error
+    except yaml.YAMLError as error:
+        raise ConfigError(f"{path}: not valid YAML ({error})") from error
+    try:
+        return read(data)
+    except ConfigError as error:
+        raise ConfigError(f"{path}: {error}") from error

@@ -7,11 +7,20 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 from scipy.spatial.transform import Rotation
 
 from .canopen_config import canopen_from_dict
-from .config_fields import ConfigError, mapping, number, read_settings, reject_unknown, require, setting, vector
+from .config_fields import (
+    ConfigError,
+    load_section,
+    mapping,
+    number,
+    read_settings,
+    reject_unknown,
+    require,
+    setting,
+    vector,
+)
 from .movement_authority import AUTHORITY_MARGIN, shortest_lead
 
 AXIS_NAMES = ("x", "y", "z")
@@ -298,17 +307,7 @@ def _metrology(fields: dict) -> Metrology:
 
 def load_model(path: str | Path) -> SystemModel:
     """Read a system YAML file; raises ConfigError with the file name and the offending key."""
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as error:
-        raise ConfigError(f"{path}: cannot read ({error.strerror})") from error
-    except yaml.YAMLError as error:
-        raise ConfigError(f"{path}: not valid YAML ({error})") from error
-    try:
-        return model_from_dict(data)
-    except ConfigError as error:
-        raise ConfigError(f"{path}: {error}") from error
+    return load_section(path, model_from_dict)
 
 
 def default_model_path() -> Path:
