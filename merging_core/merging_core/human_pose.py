@@ -10,7 +10,6 @@ the poses on the topics and in the bags are quaternions."""
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -29,11 +28,27 @@ def fields(angles: str = DEFAULT_ANGLES) -> str:
     return "X,Y,Z mm," + ",".join(ANGLES[angles]) + " deg"
 
 
+LOCKED = 1e-12  # below this the outer angle's sine and cosine are rounding: at the singularity
+
+
 def angles_deg(rotation: Rotation, angles: str = DEFAULT_ANGLES) -> np.ndarray:
-    """(3,) deg of the rotation in the convention; at a ZXZ singularity psi takes the whole rotation about z."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # scipy's gimbal-lock warning, where any split of the angles is right
-        return np.degrees(rotation.as_euler(SCIPY_SEQUENCE[angles]))
+    """(3,) deg of the rotation in the convention, exact to the last digits at and near its singularity (scipy's
+    as_euler treats 2e-7 rad from it as locked and is off by twice that distance there): the middle angle and one
+    outer angle from the matrix, the other outer angle fitted to the rest, so that the three always compose the
+    rotation. At the singularity the last angle is 0 and the first takes the whole rotation about the common axis."""
+    m = rotation.as_matrix()
+    if angles == "xyz":  # R = Rz(rz) Ry(ry) Rx(rx): row 1 of Rz(-rz) R is (0, cos rx, -sin rx)
+        cosine = math.hypot(m[0, 0], m[1, 0])
+        rz = math.atan2(m[1, 0], m[0, 0]) if cosine > LOCKED else 0.0
+        ry = math.atan2(-m[2, 0], cosine)
+        row = Rotation.from_rotvec([0.0, 0.0, -rz]).as_matrix()[1] @ m
+        values = (math.atan2(-row[2], row[1]), ry, rz)
+    else:  # R = Rz(psi) Rx(theta) Rz(phi): column 0 of R Rz(-phi) is (cos psi, sin psi, 0)
+        phi = math.atan2(m[2, 0], m[2, 1]) if math.hypot(m[2, 0], m[2, 1]) > LOCKED else 0.0
+        theta = math.atan2(math.hypot(m[0, 2], m[1, 2]), m[2, 2])
+        column = m @ Rotation.from_rotvec([0.0, 0.0, -phi]).as_matrix()[:, 0]
+        values = (math.atan2(column[1], column[0]), theta, phi)
+    return np.degrees(values)
 
 
 def parse_numbers(text: str, name: str, labels: str) -> list[float]:

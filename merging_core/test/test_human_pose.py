@@ -3,7 +3,7 @@ pose from what is written, near the identity where every merge ends and near eac
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
@@ -50,6 +50,7 @@ def test_small_rotations_read_back_in_either_convention(position, rx, ry, rz):
 
 @settings(max_examples=100)
 @given(st.floats(-180.0, 180.0), st.sampled_from([-90.0, 90.0]), st.floats(-1e-3, 1e-3), st.floats(-180.0, 180.0))
+@example(0.0, 90.0, 1e-6, 0.0)  # within scipy's gimbal-lock tolerance, where its as_euler is off by 2e-6 deg
 def test_poses_at_and_near_the_xyz_singularity_read_back(rx, ry, near, rz):
     pose = parse_pose(f"0,0,0,{rx},{ry + near},{rz}", "pose")
     assert round_trip_error(pose, "xyz")[1] < ROUNDING
@@ -57,6 +58,7 @@ def test_poses_at_and_near_the_xyz_singularity_read_back(rx, ry, near, rz):
 
 @settings(max_examples=100)
 @given(st.floats(-180.0, 180.0), st.sampled_from([0.0, 180.0]), st.floats(-1e-3, 1e-3), st.floats(-180.0, 180.0))
+@example(0.0, 180.0, 1e-6, 0.0)
 def test_poses_at_and_near_the_zxz_singularities_read_back(psi, theta, near, phi):
     pose = parse_pose(f"0,0,0,{psi},{theta + near},{phi}", "pose", "zxz")
     assert round_trip_error(pose, "zxz")[1] < ROUNDING
