@@ -54,6 +54,7 @@ PARAMETERS = (
     NodeParameter("backend", DEFAULT_BACKEND.value, BACKEND_HELP),
     NodeParameter("can_interface", "", "cia402: the python-can interface ('' = the system file's, e.g. socketcan)"),
     NodeParameter("can_channel", "", "cia402: this positioner's CAN channel ('' = the system file's, e.g. can0)"),
+    NodeParameter("drive_profile", "", "cia402: table or csp ('' = the system file's canopen.profile)"),
 )
 
 
@@ -88,6 +89,7 @@ class AxisDriverNode(Node):
             model,
             parameters.system_file,
             index,
+            parameters.drive_profile,
             parameters.can_interface,
             parameters.can_channel,
             self.epoch_ns,

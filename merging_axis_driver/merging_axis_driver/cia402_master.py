@@ -1,18 +1,16 @@
-"""The cia402 backend: one positioner's three CiA 402 drives seen from its driver over CANopen (python-canopen on
-python-can), ROS-free; SI units inside, merging_core.cia402_profile on the bus, times in ns of the common clock.
-The same code drives real drives on SocketCAN (interface socketcan, channel can0) that implement the profile's
-buffered-table position mode; here it runs against merging_sim's emulated drives.
+"""The cia402 backend's table profile: one positioner's three CiA 402 drives seen from its driver over CANopen
+(merging_axis_driver.cia402_bus), ROS-free; SI units inside, merging_core.cia402_profile on the bus, times in ns of
+the common clock. It drives drives that implement the profile's buffered-table position mode (this project's;
+merging_sim's emulated drives here); any other CiA 402 drive takes the csp profile (merging_axis_driver.csp_master).
 
 - bring_up: identity (device type), heartbeat producer and consumer times, following error window, rated force,
   mode (interpolated position, buffered table), PDO mapping (the shared authority RPDOs, TPDOs on SYNC and on
   change), NMT start, the power state machine to OPERATION ENABLED (a fault reset first).
 - load: the accepted trajectory as one table per drive (SDO download), before its start.
-- the master heartbeat: the interface's cyclic transmission from connect to close (python-can send_periodic: the
-  kernel's broadcast manager on SocketCAN, the bus host's server here), as real masters produce it, so that it
-  tells the drives whether their master's host and bus are alive, independently of this process's scheduling
-  (a driver held off inside a DDS publish, ~300-450 ms when a participant joins or leaves, made the drives raise
-  0x8130 under a 400 ms consumer time). That the control loop runs is what the movement authority proves: the
-  drives keep to the ramp they hold when it is no longer extended.
+- the master heartbeat (merging_axis_driver.cia402_bus) tells the drives whether their master's host and bus are
+  alive (a driver held off inside a DDS publish, ~300-450 ms when a participant joins or leaves, made the drives
+  raise 0x8130 under a 400 ms consumer time when it came from the loop). That the control loop runs is what the
+  movement authority proves: the drives keep to the ramp they hold when it is no longer extended.
 - step, once per control step: the grant's RPDOs when it changed, SYNC when due; it returns the drives' answers to
   the previous SYNC as a DriveReport stamped at that SYNC.
 - what the driver supervises: EMCY, the statusword's fault and following-error bits, each drive's heartbeat, and
@@ -21,12 +19,10 @@ buffered-table position mode; here it runs against merging_sim's emulated drives
 
 from __future__ import annotations
 
-import collections
 import concurrent.futures
 import math
 import threading
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import canopen
@@ -38,16 +34,11 @@ from merging_core.joint_trajectory import JointTrajectory
 from merging_core.movement_authority import AuthorityGrant
 from merging_core.path_stop import StopRamp
 
-STATE_TIMEOUT = 1.0  # s for a drive to reach a power state it was commanded to
-CONNECT_RETRY = 0.5  # s between attempts to reach drives that do not answer yet
-SDO_TIMEOUT, SDO_RETRIES = 1.0, 3  # s per SDO response and retries (the emulated drives share a loaded core)
+from .cia402_bus import CONNECT_RETRY, Cia402Bus, Cia402Error, map_pdo
+
 BRING_UP_ATTEMPTS = 5
 ACKNOWLEDGED_WITHIN = 1e-9  # s: an acknowledged ramp start matches the one granted within this
 SENT_RAMPS_KEPT = 64  # grants remembered for matching the drives' acknowledgements (3.2 s of 50 ms steps)
-
-
-class Cia402Error(RuntimeError):
-    """A drive that cannot be brought up or loaded; the message names the drive and the value."""
 
 
 @dataclass(frozen=True)
@@ -65,100 +56,55 @@ class DriveReport:
     statuswords: tuple[int, ...]
 
 
-class Cia402Master:
-    """One positioner's bus: its three drives (x, y, z) and this driver as NMT master (master_node_id)."""
+class Cia402Master(Cia402Bus):
+    """One positioner's bus in the table profile: its three drives (x, y, z) and this driver as NMT master."""
 
     def __init__(self, positioner, node_ids, config, heartbeat_timeout: float, path_tolerance: float, now_ns):
         """positioner: merging_core.system_model.Positioner; config: its Canopen; now_ns: the common clock (ns)."""
-        self.joint_names = positioner.joint_names
-        self.config, self.heartbeat_timeout, self.path_tolerance = config, heartbeat_timeout, path_tolerance
-        self.now_ns: Callable[[], int] = now_ns
-        self.units = profile.axis_units(positioner, config.increments_per_metre)
-        self.network = canopen.Network()
-        self.nodes = [canopen.RemoteNode(node_id, str(profile.EDS_FILE)) for node_id in node_ids]
-        self.lock = threading.Lock()
+        super().__init__(positioner, node_ids, config, profile.EDS_FILE, now_ns)
+        self.heartbeat_timeout, self.path_tolerance = heartbeat_timeout, path_tolerance
         self.answers: dict[tuple[int, int], tuple[int, dict]] = {}  # (drive, tpdo) -> (ns received, values)
-        self.heartbeats: dict[int, int] = {}  # drive -> ns of its newest heartbeat
         self.held: dict[int, float] = {}  # drive -> AUTHORITY_HELD it acknowledged
-        self.emergencies: collections.deque[tuple[str, bool]] = collections.deque()  # (why, on the path)
-        self.warnings: collections.deque[str] = collections.deque()  # emergencies that need no stop, for the log
         self.sent_ramps: dict[float, StopRamp] = {}  # ramp start s after the trajectory start -> the ramp granted
         self.sent: tuple | None = None
         self.trajectory_start: float | None = None  # s of the loaded trajectory (the driver's epoch)
         self.sync_ns: int | None = None
         self.latest_report: DriveReport | None = None
         self.reported_sync_ns: int | None = None  # the SYNC the latest report answers
-        self.heartbeat_task = None  # the master heartbeat's cyclic transmission, from connect to close
-        self.ready_ns = 0  # when the drives were enabled
-        self.ready = False
 
-    def connect(self, interface: str, channel: str) -> None:
+    def subscribe(self) -> None:
         for k, node in enumerate(self.nodes):
-            self.network.add_node(node)
-            node.nmt.add_heartbeat_callback(self._heartbeat_callback(k))
-            node.emcy.add_callback(self._emcy_callback(k))
             for number, layout in enumerate(profile.TPDOS, start=1):
                 node.tpdo[number].add_callback(self._answer_callback(k, number, [index for index, _ in layout]))
-        self.network.connect(interface=interface, channel=channel)
-        self.heartbeat_task = self.network.send_periodic(
-            0x700 + self.config.master_node_id, bytes([profile.NMT_OPERATIONAL]), self.config.heartbeat_period
-        )
 
-    def close(self) -> None:
-        if self.heartbeat_task is not None:
-            self.heartbeat_task.stop()
-        self.network.disconnect()
-
-    def _heartbeat_callback(self, k: int):
-        def on_heartbeat(state: int) -> None:
-            self.heartbeats[k] = self.now_ns()
-
-        return on_heartbeat
-
-    def _emcy_callback(self, k: int):
-        def on_emcy(error) -> None:
-            if error.code == profile.EMCY_HEARTBEAT:  # it lost this master's heartbeat and keeps to its authority
-                self.warnings.append(f"{self.joint_names[k]}: drive {self.nodes[k].id} missed this master's heartbeat")
-                return
-            self.emergencies.append(
-                (
-                    f"{self.joint_names[k]}: drive {self.nodes[k].id} EMCY 0x{error.code:04X} "
-                    f"({error.get_desc() or 'manufacturer'})",
-                    error.code in profile.ON_PATH_EMERGENCIES,
-                )
+    def check_device_type(self, k: int, device_type: int) -> None:
+        if device_type != profile.DEVICE_TYPE_SERVO:
+            raise Cia402Error(
+                f"{self.name(k)}: device type 0x{device_type:08X} is not this profile's buffered-table servo drive "
+                f"(0x{profile.DEVICE_TYPE_SERVO:08X}): use the csp profile"
             )
 
-        return on_emcy
+    def on_path_emergency(self, code: int) -> bool:
+        """A drive that lost this master's heartbeat keeps to its authority, as after a drive fault with a
+        controlled stop (ON_PATH_EMERGENCIES)."""
+        return code == profile.EMCY_HEARTBEAT or code in profile.ON_PATH_EMERGENCIES
 
     def bring_up(self, epoch_ns: int, stop: threading.Event) -> None:
         """Configure and enable the three drives; waits for drives that do not answer yet until stop is set, and
         retries a bring-up that an unanswered SDO interrupted (BRING_UP_ATTEMPTS). epoch_ns: the driver's epoch
         (its times in s count from it). Raises Cia402Error naming the drive."""
         self.epoch_ns = epoch_ns
-        for k, node in enumerate(self.nodes):
-            node.sdo.RESPONSE_TIMEOUT, node.sdo.MAX_RETRIES = SDO_TIMEOUT, SDO_RETRIES
-            while not stop.is_set():
-                try:
-                    device_type = node.sdo[profile.DEVICE_TYPE].raw
-                    break
-                except canopen.SdoCommunicationError:
-                    time.sleep(CONNECT_RETRY)
-            if stop.is_set():
-                return
-            if device_type != profile.DEVICE_TYPE_SERVO:
-                raise Cia402Error(
-                    f"drive {node.id} ({self.joint_names[k]}): device type 0x{device_type:08X} is not a CiA 402 servo "
-                    f"drive (0x{profile.DEVICE_TYPE_SERVO:08X})"
-                )
+        if not self.identify(stop):
+            return
         for attempt in range(1, BRING_UP_ATTEMPTS + 1):
             try:
                 for k, node in enumerate(self.nodes):
                     self._configure(k, node)
                 self.network.nmt.state = "OPERATIONAL"
-                for k, node in enumerate(self.nodes):
-                    self._enable(k, node)
+                for k in range(len(self.nodes)):
+                    self.enable(k)
                 break
-            except canopen.SdoCommunicationError as error:
+            except (canopen.SdoCommunicationError, canopen.SdoAbortedError) as error:
                 if attempt == BRING_UP_ATTEMPTS or stop.is_set():
                     raise Cia402Error(
                         f"drives {[n.id for n in self.nodes]}: bring-up failed {attempt} times: {error}"
@@ -180,19 +126,11 @@ class Cia402Master:
         first = self.nodes[0].id
         node.rpdo.read(from_od=True)  # the EDS's defaults: every mapping used is written below
         for number, layout in enumerate(profile.RPDOS, start=1):
-            self._map(node.rpdo[number], layout, 0x100 + 0x100 * number + first, profile.ON_CHANGE)
+            map_pdo(node.rpdo[number], layout, 0x100 + 0x100 * number + first, profile.ON_CHANGE)
         node.tpdo.read(from_od=True)
         tpdos = zip(profile.TPDOS, profile.TPDO_TRANSMISSION, profile.TPDO_COB_BASES, strict=True)
         for number, (layout, kind, base) in enumerate(tpdos, start=1):
-            self._map(node.tpdo[number], layout, base + node.id, kind)
-
-    @staticmethod
-    def _map(pdo_map, layout, cob_id: int, transmission: int) -> None:
-        pdo_map.clear()
-        for index, bits in layout:
-            pdo_map.add_variable(index, 0, bits)
-        pdo_map.cob_id, pdo_map.trans_type, pdo_map.enabled = cob_id, transmission, True
-        pdo_map.save()
+            map_pdo(node.tpdo[number], layout, base + node.id, kind)
 
     def _answer_callback(self, k: int, number: int, indices: list[int]):
         layout = profile.pdo_struct(indices)
@@ -206,22 +144,6 @@ class Cia402Master:
                     self.held[k] = float(values[profile.AUTHORITY_HELD])
 
         return on_answer
-
-    def _enable(self, k: int, node) -> None:
-        """The power state machine to OPERATION ENABLED."""
-        if profile.power_state(node.sdo[profile.STATUSWORD].raw) in profile.FAULT_STATES:
-            node.sdo[profile.CONTROLWORD].raw = 0
-            node.sdo[profile.CONTROLWORD].raw = profile.FAULT_RESET
-        for command, state in profile.ENABLE_SEQUENCE:
-            node.sdo[profile.CONTROLWORD].raw = command
-            deadline = time.monotonic() + STATE_TIMEOUT
-            while (reached := profile.power_state(node.sdo[profile.STATUSWORD].raw)) != state:
-                if time.monotonic() > deadline:
-                    raise Cia402Error(
-                        f"drive {node.id} ({self.joint_names[k]}): in {reached} {STATE_TIMEOUT:.1f} s after "
-                        f"controlword 0x{command:04X}, expected {state}"
-                    )
-                time.sleep(0.01)
 
     def load(self, trajectory: JointTrajectory) -> None:
         """Download each axis's table (the three drives at once); raises Cia402Error naming the drive."""
@@ -323,29 +245,6 @@ class Cia402Master:
             tuple(int(v[profile.STATUSWORD]) for v in values),
         )
         return self.latest_report
-
-    def heartbeat_times(self) -> list[int]:
-        """ns of each drive's newest heartbeat (of the bring-up for one never heard)."""
-        return [self.heartbeats.get(k, self.ready_ns) for k in range(len(self.nodes))]
-
-    def drive_fault(self) -> tuple[str, bool] | None:
-        """(why, on_path): an emergency heard, or a drive whose newest report's statusword shows a fault or a
-        following error; on_path when the drives still follow the path (an emergency of ON_PATH_EMERGENCIES: they
-        keep to their authority). None if none."""
-        if self.emergencies:
-            return self.emergencies.popleft()
-        report = self.latest_report
-        if report is None:
-            return None
-        for k, word in enumerate(report.statuswords):
-            state = profile.power_state(word)
-            if state is not profile.PowerState.OPERATION_ENABLED or word & profile.FOLLOWING_ERROR_BIT:
-                what = "following error" if word & profile.FOLLOWING_ERROR_BIT else state
-                return (
-                    f"{self.joint_names[k]}: drive {self.nodes[k].id} reports {what} (statusword 0x{word:04X})",
-                    False,
-                )
-        return None
 
     def unarmed(self) -> list[str]:
         """The drives (named for the log) that have not acknowledged any authority granted over the loaded

@@ -13,7 +13,7 @@ from typing import Protocol
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
-from merging_core.canopen_config import Canopen, load_canopen
+from merging_core.canopen_config import Canopen, DriveProfile, load_canopen
 from merging_core.joint_trajectory import JointTrajectory
 from merging_core.movement_authority import AuthorityGrant
 from merging_core.path_stop import StopRamp
@@ -23,7 +23,9 @@ from merging_ros.backends import Backend, backend_of
 from merging_ros.topics import DRIVE_COMMAND_TOPIC, DRIVE_STATE_TOPIC, DRIVE_TRAJECTORY_TOPIC, STATE_QOS, TRAJECTORY_QOS
 from merging_ros.trajectory_messages import drive_state
 
-from .cia402_master import Cia402Error, Cia402Master, DriveReport
+from .cia402_bus import Cia402Error
+from .cia402_master import Cia402Master, DriveReport
+from .csp_master import CspMaster
 from .driver_supervisor import DriveMonitor
 
 ReportCallback = Callable[[JointTrajectoryControllerState], None]
@@ -108,8 +110,8 @@ class SimulatedDrives:
 
 
 class Cia402Drives:
-    """CiA 402 drives on this positioner's CAN bus, the driver as NMT master (cia402_master), brought up in the
-    background."""
+    """CiA 402 drives on this positioner's CAN bus, the driver as NMT master of its profile (cia402_master for table,
+    csp_master for csp), brought up in the background."""
 
     name = Backend.CIA402
     watches_bus = True
@@ -119,7 +121,8 @@ class Cia402Drives:
         supervision = model.supervision
         self.node, self.on_report, self.on_failure = node, on_report, on_failure
         self.joint_names = model.positioners[index].joint_names
-        self.master = Cia402Master(
+        master = CspMaster if config.profile is DriveProfile.CSP else Cia402Master
+        self.master = master(
             model.positioners[index],
             config.node_ids[index],
             config,
@@ -139,7 +142,11 @@ class Cia402Drives:
             self.node.get_logger().error(f"drives not brought up: {error}")
             self.on_failure(str(error))
             return
-        self.node.get_logger().info(f"drives {[node.id for node in self.master.nodes]} operation enabled")
+        for why in self.master.unprotected():
+            self.node.get_logger().warning(f"cannot protect against {why}")
+        self.node.get_logger().info(
+            f"drives {[node.id for node in self.master.nodes]} operation enabled ({self.master.config.profile} profile)"
+        )
 
     def listening(self) -> bool:
         return self.master.ready
@@ -184,12 +191,12 @@ class Cia402Drives:
         self.master.close()
 
 
-def drive_backend(name: str, node: Node, model: SystemModel, system_file: str, index: int, interface: str,
-                  channel: str, epoch_ns: int, on_report: ReportCallback,
+def drive_backend(name: str, node: Node, model: SystemModel, system_file: str, index: int, drive_profile: str,
+                  interface: str, channel: str, epoch_ns: int, on_report: ReportCallback,
                   on_failure: Callable[[str], None]) -> DriveBackend:  # fmt: skip
     """The backend named name (ValueError naming it and the choices otherwise); cia402 reads its bus settings from
-    system_file (the canopen section)."""
+    system_file (the canopen section), its profile from drive_profile ('' = the file's)."""
     if backend_of(name) is Backend.CIA402:
-        config = load_canopen(system_file)
+        config = load_canopen(system_file).with_profile(drive_profile)
         return Cia402Drives(node, model, config, index, interface, channel, epoch_ns, on_report, on_failure)
     return SimulatedDrives(node, on_report)

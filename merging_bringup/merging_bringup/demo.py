@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from merging_core.canopen_config import DriveProfile
 from merging_core.goal_tolerance import GoalTolerance
 from merging_core.pose import Pose
 from merging_core.system_model import default_model_path, load_model
@@ -102,6 +103,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=DEFAULT_BACKEND.value,
         choices=[b.value for b in Backend],
         help="how the drivers reach the drives: sim (ROS topics) or cia402 (CANopen on emulated buses)",
+    )
+    parser.add_argument(
+        "--drive-profile",
+        default="",
+        choices=["", *(p.value for p in DriveProfile)],
+        help="cia402: table (the trajectory buffered in this project's drives) or csp (cyclic synchronous position, "
+        "emulated standard drives from a vendor EDS); default: the system file's canopen.profile",
     )
     parser.add_argument(
         "--measured",
@@ -247,6 +255,8 @@ def main(argv: list[str] | None = None) -> int:
         canopen_only = [i for i in injections if i.kind in CANOPEN_FAULTS and args.backend != Backend.CIA402]
         if canopen_only:
             raise ValueError(f"--inject {canopen_only[0].kind}:{canopen_only[0].target} needs --backend cia402")
+        if args.drive_profile and args.backend != Backend.CIA402:
+            raise ValueError(f"--drive-profile {args.drive_profile} needs --backend cia402")
     except ValueError as error:
         print(f"merging-demo: {error}", file=sys.stderr)
         return 2
@@ -254,6 +264,7 @@ def main(argv: list[str] | None = None) -> int:
     seed = args.seed if args.seed is not None else int.from_bytes(os.urandom(4), "little")
     system = System(
         model, args.config, initial, args.bags.resolve(), run, log_dir, drive_faults(injections), args.backend,
+        drive_profile=args.drive_profile,
         panel_port=args.panel_port if args.panel else None,
         measured=args.measured, calibration_error=args.calibration_error * 1e-3 if args.measured else 0.0,
         seed=seed, blocked_targets=tuple(args.block_target),

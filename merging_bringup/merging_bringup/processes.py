@@ -103,6 +103,7 @@ class System:
     log_dir: Path
     drive_faults: list[str] = field(default_factory=list)  # simulated drive faults (see injection.drive_faults)
     backend: str = DEFAULT_BACKEND  # how the drivers reach the drives (merging_ros.backends; cia402: emulated buses)
+    drive_profile: str = ""  # cia402: table or csp ('' = the system file's canopen.profile)
     namespace: str = "/"  # the cell's namespace: every node and topic under it, by remapping alone
     # process name -> the command prefix that starts it on its host (e.g. ip netns exec <namespace>); the environment
     # of every process (e.g. DDS discovery across hosts: ROS_DISCOVERY_SERVER)
@@ -146,6 +147,8 @@ class System:
                 "rate:=50.0",
                 "-p",
                 "drive_state_divider:=1",
+                "-p",
+                f"drive_profile:={self.drive_profile}",
             ]
             sim += ["-p", "can_channels:=[" + ", ".join(repr(c) for c in channels.values()) + "]"]
         self.nodes.append(
@@ -205,6 +208,7 @@ class System:
             if channels:
                 arguments += ["-p", f"backend:={Backend.CIA402}", "-p", "can_interface:=remote"]
                 arguments += ["-p", f"can_channel:={channels[positioner.name]}"]
+                arguments += ["-p", f"drive_profile:={self.drive_profile}"]
             self.nodes.append(
                 NodeProcess(
                     f"driver_{positioner.name}",

@@ -1,14 +1,34 @@
 """The CiA 402 backend's bus settings (the system YAML's canopen section), apart from the planning model: which
-buses, node ids and periods the drivers and the emulated drives use (merging_core.cia402_profile on the bus)."""
+buses, node ids and periods the drivers and the emulated drives use, and the drive profile they speak:
+table (merging_core.cia402_profile: the buffered trajectory under movement authority, this project's drives) or
+csp (merging_core.cia402_standard: cyclic synchronous position, any CiA 402 drive, from its own EDS)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from enum import StrEnum
 from pathlib import Path
 
+from . import cia402_profile, cia402_standard
 from .config_fields import ConfigError, load_section, mapping, read_settings, setting
 
 DEFAULT_NODE_IDS = ((11, 12, 13), (21, 22, 23), (31, 32, 33), (41, 42, 43))
+
+
+class DriveProfile(StrEnum):
+    """How the drivers command the drives' motion."""
+
+    TABLE = "table"  # the verified trajectory buffered in the drive, executed under movement authority
+    CSP = "csp"  # cyclic synchronous position (CiA 402 mode 8): a target position before every SYNC
+
+
+def drive_profile_of(name: str) -> DriveProfile:
+    """The profile named name; ConfigError naming it and the choices otherwise."""
+    try:
+        return DriveProfile(name)
+    except ValueError:
+        choices = ", ".join(p.value for p in DriveProfile)
+        raise ConfigError(f"canopen.profile: {name!r} is not a drive profile ({choices})") from None
 
 
 @dataclass(frozen=True)
@@ -23,6 +43,18 @@ class Canopen:
     sync_period: float = setting(0.04, "s", "SYNC period of every bus")
     heartbeat_period: float = setting(0.1, "s", "heartbeat period of the drives and of the master")
     increments_per_metre: float = setting(1e8, "1/m", "position encoder increments per metre of axis travel")
+    profile: DriveProfile = DriveProfile.TABLE
+    eds: Path | None = None  # the drives' EDS (relative to the YAML); None: the profile's default
+
+    def eds_file(self) -> Path:
+        """The drives' EDS: the one the YAML names, else table's own or, for csp, ros2_canopen's CiA 402 slave."""
+        if self.eds is not None:
+            return self.eds
+        return cia402_profile.EDS_FILE if self.profile is DriveProfile.TABLE else cia402_standard.STANDARD_EDS_FILE
+
+    def with_profile(self, name: str) -> Canopen:
+        """These settings with another profile ('' keeps this one's); ConfigError naming an unknown one."""
+        return replace(self, profile=drive_profile_of(name)) if name else self
 
 
 def _node_id(value, key: str) -> int:
@@ -34,7 +66,7 @@ def _node_id(value, key: str) -> int:
 def canopen_from_dict(fields: dict) -> Canopen:
     """The canopen section, checked; raises ConfigError naming the key."""
     fields = mapping(fields, "canopen")
-    values = read_settings(Canopen, fields, "canopen", ("channels", "node_ids", "master_node_id"))
+    values = read_settings(Canopen, fields, "canopen", ("channels", "node_ids", "master_node_id", "profile", "eds"))
     default = Canopen()
     channels = fields.get("channels", list(default.channels))
     if not isinstance(channels, list) or len(channels) != 4 or not all(isinstance(c, str) and c for c in channels):
@@ -55,9 +87,24 @@ def canopen_from_dict(fields: dict) -> Canopen:
             raise ConfigError(
                 f"canopen.node_ids[{i}]: {list(row)} must be distinct and differ from the master's {master}"
             )
-    return Canopen(channels=tuple(channels), node_ids=ids, master_node_id=master, **values)
+    profile = drive_profile_of(fields.get("profile", default.profile.value))
+    eds = fields.get("eds")
+    if eds is not None and (not isinstance(eds, str) or not eds):
+        raise ConfigError(f"canopen.eds: expected the path of an EDS file, got {eds!r}")
+    return Canopen(
+        channels=tuple(channels),
+        node_ids=ids,
+        master_node_id=master,
+        profile=profile,
+        eds=Path(eds) if eds else None,
+        **values,
+    )
 
 
 def load_canopen(path: str | Path) -> Canopen:
-    """The canopen section of a system YAML file (defaults without one); ConfigError naming the file and key."""
-    return load_section(path, lambda data: canopen_from_dict(mapping(data, "<root>").get("canopen", {})))
+    """The canopen section of a system YAML file (defaults without one), its EDS path relative to the file;
+    ConfigError naming the file and key."""
+    config = load_section(path, lambda data: canopen_from_dict(mapping(data, "<root>").get("canopen", {})))
+    if config.eds is not None and not config.eds.is_absolute():
+        config = replace(config, eds=Path(path).resolve().parent / config.eds)
+    return config

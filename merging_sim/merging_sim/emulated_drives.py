@@ -4,7 +4,7 @@ merging_core.cia402_profile on the bus, times in s of the common clock after an 
 Each drive is a canopen LocalNode with the object dictionary merging_axis_drive.eds: NMT slave with a heartbeat
 producer and a consumer of the master's heartbeat, SDO server (configuration, PDO mapping, the trajectory table),
 EMCY producer, the CiA 402 power state machine, RPDOs of the positioner's shared movement authority and TPDOs on
-SYNC. Behind it is one axis of the simulated cell (merging_sim.simulated_cell, a SimulatedDrive of one axis): what the
+SYNC. Behind it is one axis of the simulated cell (merging_sim.simulated_cell, a merging_core.authority_trajectory of one axis): what the
 bus delivers is queued as events for the simulation loop, which hands them to the drives at its step's instant.
 Periodic sends (heartbeats) go out from the simulation loop, so a paused simulation pauses them as a frozen drive
 would. A drive that loses its master's heartbeat raises EMCY and keeps to the authority it holds, which ends in a

@@ -16,7 +16,8 @@ from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
 from merging_core import cia402_profile
-from merging_core.canopen_config import load_canopen
+from merging_core.authority_trajectory import AuthorityTrajectory
+from merging_core.canopen_config import DriveProfile, load_canopen
 from merging_core.common_clock import clock_epoch_ns, ns_at, seconds_after
 from merging_core.joint_trajectory import AxisState, RejectedTrajectoryError
 from merging_core.movement_authority import AuthorityGrant
@@ -43,6 +44,7 @@ from merging_ros.topics import (
 from merging_ros.trajectory_messages import accept_message, drive_state, heard_command
 
 from .calibration import calibrated_cell
+from .emulated_csp_drives import CyclicPositionDrive, EmulatedCspDrives
 from .emulated_drives import EmulatedPositionerDrives
 from .sim_faults import CANOPEN_FAULTS, parse_sim_fault
 from .simulated_cell import CellSample, SimulatedCell
@@ -71,6 +73,7 @@ PARAMETERS = (
     NodeParameter("backend", DEFAULT_BACKEND.value, BACKEND_HELP),
     NodeParameter("can_interface", "", "cia402: the python-can interface of the buses ('' = the system file's)"),
     NodeParameter("can_channels", [""], "cia402: one channel per positioner ('' = the system file's)"),
+    NodeParameter("drive_profile", "", "cia402: table or csp ('' = the system file's canopen.profile)"),
 )
 
 
@@ -85,6 +88,8 @@ class PartSimNode(Node):
         values = list(parameters.initial_pose)
         initial = Pose.from_position_quaternion(values[:3], values[3:], "initial_pose")
         self.canopen = backend_of(parameters.backend) is Backend.CIA402
+        self.canopen_config = load_canopen(parameters.system_file).with_profile(parameters.drive_profile)
+        self.cyclic = self.canopen and self.canopen_config.profile is DriveProfile.CSP
         self.cell = SimulatedCell(
             self.model,
             initial,
@@ -92,11 +97,14 @@ class PartSimNode(Node):
             damping_ratio=float(parameters.damping_ratio),
             bandwidth=float(parameters.servo_bandwidth),
             axes_per_drive=1 if self.canopen else 3,
+            drive_type=CyclicPositionDrive if self.cyclic else AuthorityTrajectory,
         )
         self.faults = [parse_sim_fault(text, self.model.joint_names) for text in parameters.faults if text]
         for fault in self.faults:
             if fault.kind in CANOPEN_FAULTS and not self.canopen:
                 raise ValueError(f"fault {fault.text!r} needs the cia402 backend (backend is {parameters.backend!r})")
+            if self.cyclic:
+                raise ValueError(f"fault {fault.text!r}: simulated faults are injected in the table profile only")
         self.injected = set()
         self.epoch_ns = clock_epoch_ns(self.get_clock().now().nanoseconds)
         self.names = [p.name for p in self.model.positioners]
@@ -146,9 +154,9 @@ class PartSimNode(Node):
                 )
             )
 
-    def _connect_buses(self, parameters) -> list[EmulatedPositionerDrives]:
-        """The emulated CiA 402 drives, one bus per positioner."""
-        config = load_canopen(parameters.system_file)
+    def _connect_buses(self, parameters) -> list[EmulatedPositionerDrives] | list[EmulatedCspDrives]:
+        """The emulated CiA 402 drives of the profile, one bus per positioner."""
+        config = self.canopen_config
         interface = parameters.can_interface or config.interface
         channels = [channel for channel in parameters.can_channels if channel] or list(config.channels)
         if len(channels) != len(self.names):
@@ -156,10 +164,18 @@ class PartSimNode(Node):
         buses = []
         for index, (positioner, node_ids) in enumerate(zip(self.model.positioners, config.node_ids, strict=True)):
             units = cia402_profile.axis_units(positioner, config.increments_per_metre)
-            bus = EmulatedPositionerDrives(index, node_ids, units, config, self.epoch_ns)
+            if self.cyclic:
+                eds = str(config.eds_file())
+                positions = self.cell.servos.position[3 * index : 3 * index + 3]
+                bus = EmulatedCspDrives(index, node_ids, units, config, eds, positions, self.epoch_ns, self._now_ns)
+            else:
+                bus = EmulatedPositionerDrives(index, node_ids, units, config, self.epoch_ns)
             bus.connect(interface, channels[index])
             buses.append(bus)
         return buses
+
+    def _now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
 
     def _now(self) -> float:
         return seconds_after(self.get_clock().now().nanoseconds, self.epoch_ns)
@@ -258,10 +274,16 @@ class PartSimNode(Node):
             self.cell.start(start)  # a stall this long is not caught up
         self.longest_gap = max(self.longest_gap, now - self.cell.time)
         end = self._catch_up_end(now)
-        events = self._due_events(end)
-        for bus in self.buses:
-            for refusal in bus.hand_over(self.cell, self.cell.time):
-                self.get_logger().warning(f"emulated {refusal}")
+        if self.cyclic:
+            end = min([end, *(bus.frontier(now) for bus in self.buses)])
+            events = sorted(
+                (event for bus in self.buses for event in bus.due_events(self.cell, end)), key=lambda event: event[0]
+            )
+        else:
+            events = self._due_events(end)
+            for bus in self.buses:
+                for refusal in bus.hand_over(self.cell, self.cell.time):
+                    self.get_logger().warning(f"emulated {refusal}")
         self._inject_faults(self.cell.time)
         sample = self.cell.advance(end, events)
         if sample is not None:

@@ -16,13 +16,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from merging_core.authority_trajectory import AuthorityTrajectory
 from merging_core.dynamics import slider_loads
 from merging_core.kinematics import inverse_kinematics
 from merging_core.pose import Pose
 from merging_core.system_model import SystemModel
 
 from .part_dynamics import CompliantPart
-from .simulated_drive import ServoLoops, ServoSamples, SimulatedDrive
+from .simulated_drive import ServoLoops, ServoSamples
 
 SUB_STEP = 1e-3  # s, the longest integration step (bandwidth 100 rad/s x 1 ms = 0.1 rad)
 
@@ -61,14 +62,16 @@ class SimulatedCell:
         damping_ratio: float,
         bandwidth: float,
         axes_per_drive: int = 3,
+        drive_type=AuthorityTrajectory,
     ):
         """axes_per_drive: 3, a positioner's drives fed as one (over ROS), or 1, a drive per axis (CiA 402); drives
-        in joint_names order."""
+        in joint_names order, each a drive_type(initial positions): the buffered trajectory under authority, or a
+        CSP drive's interpolator (merging_sim.emulated_csp_drives)."""
         self.model = model
         self.part = CompliantPart(model, initial, stiffness=stiffness, damping_ratio=damping_ratio)
         axes = inverse_kinematics(model, initial)
         self.axes_per_drive = axes_per_drive
-        self.drives = [SimulatedDrive(position) for position in axes.reshape(-1, axes_per_drive)]
+        self.drives = [drive_type(position) for position in axes.reshape(-1, axes_per_drive)]
         self.servos = ServoLoops(axes, bandwidth)
         self.step = SUB_STEP / int(np.ceil(SUB_STEP / self.part.max_step))
         self.steps = 0  # sub-steps taken since the grid's origin
@@ -76,7 +79,7 @@ class SimulatedCell:
         # (12,) the drives' demand at time: position m, velocity m/s, acceleration m/s^2
         self.demand = (axes.copy(), np.zeros(len(axes)), np.zeros(len(axes)))
 
-    def drive_of(self, axis: int) -> SimulatedDrive:
+    def drive_of(self, axis: int) -> AuthorityTrajectory:
         """The drive of axis (0..11, joint_names order)."""
         return self.drives[axis // self.axes_per_drive]
 
