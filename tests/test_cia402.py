@@ -1,7 +1,8 @@
 """The whole cell through CANopen, as `make demo ARGS="--backend cia402"` runs it: the drivers as NMT masters of one
 emulated CAN bus each (python-can-remote on loopback, served by merging-can-bus), the 12 CiA 402 drives emulated in
-the simulated cell's process. The merge, the physics of the recorded forces on the default and an asymmetric
-cell, and the CAN logs read back with python-can's own reader. Faults of this backend: tests/test_faults.py."""
+the simulated cell's process: in the table profile, and in csp with standard drives emulated from a vendor EDS.
+The merge, the physics of the recorded forces on the default and an asymmetric cell, and the CAN logs read back
+with python-can's own reader. Faults of this backend: tests/test_faults.py."""
 
 import subprocess
 import sys
@@ -15,6 +16,7 @@ from merging_bringup.bag_reader import read_recording
 from merging_bringup.can_log import read_can_logs
 from merging_bringup.report import executed_plan
 from merging_core import cia402_profile as profile
+from merging_core import cia402_standard as standard
 from merging_core.canopen_config import load_canopen
 from merging_core.system_model import default_model_path, load_model
 from merging_ros.conversions import seconds
@@ -30,7 +32,7 @@ pytestmark = pytest.mark.system
 ASYMMETRIC_CELL = Path(__file__).parent / "asymmetric_cell.yaml"
 
 
-def run_cia402_demo(bags: Path, config: Path):
+def run_cia402_demo(bags: Path, config: Path, drive_profile: str = ""):
     result = subprocess.run(
         [
             sys.executable,
@@ -42,6 +44,7 @@ def run_cia402_demo(bags: Path, config: Path):
             "cia402",
             "--config",
             str(config),
+            *(["--drive-profile", drive_profile] if drive_profile else []),
         ],
         capture_output=True,
         text=True,
@@ -55,6 +58,11 @@ def run_cia402_demo(bags: Path, config: Path):
 @pytest.fixture(scope="module")
 def cia402_run(tmp_path_factory):
     return run_cia402_demo(tmp_path_factory.mktemp("cia402"), default_model_path())
+
+
+@pytest.fixture(scope="module")
+def cia402_csp_run(tmp_path_factory):
+    return run_cia402_demo(tmp_path_factory.mktemp("cia402_csp"), default_model_path(), "csp")
 
 
 @pytest.fixture(scope="module")
@@ -139,4 +147,61 @@ def test_the_can_logs_show_sync_pdos_and_heartbeats_of_every_drive(cia402_run):
         assert not early and all(code == profile.EMCY_HEARTBEAT for *_, code in bus.emergencies), (
             f"{positioner.name}: emergencies (s from the motion's start, node, code) before its end at "
             f"{duration:.3f} s: {early}; all: {bus.emergencies}"
+        )
+
+
+def test_a_csp_merge_with_drives_from_a_vendor_eds_ends_at_the_target(cia402_csp_run):
+    """`--drive-profile csp`: standard drives emulated from ros2_canopen's CiA 402 slave EDS, a target position per
+    SYNC from the drivers. At the target, the references within the limits, a strict bag, and the internal force
+    of the csp figure in docs/hardware.md."""
+    result, bag = cia402_csp_run
+    assert "within 0.1 mm / 0.001 deg" in result.stdout
+    logs = bag.parent / f"{bag.name}_logs"
+    for name in ("driver_positioner_1", "driver_positioner_4"):
+        text = (logs / f"{name}.log").read_text()
+        assert "operation enabled (csp profile)" in text and "cannot protect against" in text, text[-2000:]
+    model = load_model(default_model_path())
+    recording = read_recording(bag)
+    assert_reference_within_limits(recording, model)
+    assert np.abs(np.array(recording.internal_force)).max() <= 300.0
+    assert_strict_mcap(bag)
+
+
+def test_the_csp_can_logs_show_sync_at_its_period_targets_answers_heartbeats_and_only_standard_writes(
+    cia402_csp_run,
+):
+    """Every bus's candump log of the csp run, read back by python-can: SYNC at the configured period, each SYNC of
+    the motion answered by each drive's TPDOs and followed by its target RPDO, heartbeats of each drive and of the
+    master, and every SDO write one of CiA 301/402 (0x1000-0x1FFF, 0x6000-0x67FF) that the drive's EDS lists as
+    writable."""
+    _, bag = cia402_csp_run
+    model = load_model(default_model_path())
+    config = load_canopen(default_model_path()).with_profile("csp")
+    timeout = model.supervision.heartbeat_timeout
+    od = standard.load_eds(config.eds_file(), 1)
+    event = executed_plan(read_recording(bag))
+    start = seconds(event.plan.start_time)
+    end = start + seconds(event.plan.duration)
+    buses = {bus.name: bus for bus in read_can_logs(bag)}
+    assert sorted(buses) == [p.name for p in model.positioners]
+    for positioner, node_ids in zip(model.positioners, config.node_ids, strict=True):
+        frames = list(can.CanutilsLogReader(bag / "can" / f"{positioner.name}.log"))
+        syncs = [m.timestamp for m in frames if m.arbitration_id == 0x080 and start <= m.timestamp <= end]
+        assert len(syncs) > 10, positioner.name
+        assert float(np.median(np.diff(syncs))) == pytest.approx(config.sync_period, rel=0.05)
+        for node in node_ids:
+            for cob in (0x180 + node, 0x280 + node, 0x200 + node):
+                sent = [m.timestamp for m in frames if m.arbitration_id == cob and syncs[0] <= m.timestamp <= syncs[-1]]
+                assert len(sent) >= len(syncs) - 2, (positioner.name, hex(cob), len(sent), len(syncs))
+            heartbeats = [m.timestamp for m in frames if m.arbitration_id == 0x700 + node]
+            assert longest_gap(heartbeats, start, end) < timeout, (positioner.name, node)
+        master = [m.timestamp for m in frames if m.arbitration_id == 0x700 + config.master_node_id]
+        assert longest_gap(master, start, end) < timeout, positioner.name
+        writes = buses[positioner.name].sdo_downloads
+        assert {node for node, *_ in writes} == set(node_ids)
+        for node, index, subindex in writes:
+            assert 0x1000 <= index <= 0x1FFF or 0x6000 <= index <= 0x67FF, (node, hex(index))
+            assert standard.writable(od, index, subindex), (node, hex(index), subindex)
+        assert not buses[positioner.name].emergencies or all(t > end for t, *_ in buses[positioner.name].emergencies), (
+            buses[positioner.name].emergencies
         )
