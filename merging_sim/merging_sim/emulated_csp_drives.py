@@ -37,6 +37,7 @@ from .simulated_cell import CellSample, SimulatedCell
 
 QUICK_STOPPING_OPTIONS = frozenset({2, 3})  # 0x6007 values that quick-stop (2: disable voltage is a coast: not here)
 LOST_MASTER = 0x10  # EMCY error register: communication
+IMPLEMENTED_MODES = 1 << (standard.CYCLIC_SYNCHRONOUS_POSITION - 1)  # 0x6502 of an EDS that gives none
 
 
 @dataclass(frozen=True)
@@ -114,6 +115,15 @@ class EmulatedCspDrive:
         self.position, self.velocity, self.force, self.sampled = position, 0.0, 0.0, 0.0  # m, m/s, N at s
         self.heartbeat_lost = False
         self.pdo_ready = False
+        # what the device itself answers where its EDS leaves the value to it (maxon's 0x1000, 0x6502)
+        self.device_values = {
+            index: value
+            for index, value in (
+                (profile.DEVICE_TYPE, profile.DEVICE_TYPE_SERVO),
+                (standard.SUPPORTED_DRIVE_MODES, IMPLEMENTED_MODES),
+            )
+            if not self.stored(index, default=0)
+        }
         self.node.add_write_callback(self._on_write)
         self.node.add_read_callback(self._on_read)
 
@@ -162,6 +172,8 @@ class EmulatedCspDrive:
             self.target = struct.unpack("<i", data)[0]
 
     def _on_read(self, index: int, subindex: int, od):
+        if index in self.device_values:
+            return self.device_values[index]
         return self.values(self.sampled).get(index)
 
     def control(self, controlword: int) -> None:

@@ -46,7 +46,7 @@ class EmulatedCspCell:
     """The simulated cell with a standard CSP drive per axis (from eds) on four virtual buses and a CspMaster per
     bus; the cell runs in a loop thread as part_sim_node runs it."""
 
-    def __init__(self, model, initial: Pose, channel: str, eds=None):
+    def __init__(self, model, initial: Pose, channel: str, eds):
         self.model, self.epoch_ns = model, time.time_ns()
         self.config = replace(load_canopen(default_model_path()).with_profile("csp"), eds=eds, sync_period=0.02)
         self.cell = SimulatedCell(model, initial, 1e7, 0.7, 100.0, axes_per_drive=1, drive_type=CyclicPositionDrive)
@@ -101,9 +101,14 @@ class EmulatedCspCell:
             thread.join()
 
 
-@pytest.fixture
+VENDOR = standard.STANDARD_EDS_FILE.parent
+# the public vendor EDS files the drives are emulated from, with a heartbeat consumer (0x1016)
+EDS_FILES = [VENDOR / "ros2_canopen_cia402_slave.eds", VENDOR / "maxon_epos4.eds"]
+
+
+@pytest.fixture(params=EDS_FILES, ids=lambda path: path.stem)
 def emulated(request):
-    cell = EmulatedCspCell(load_model(default_model_path()), Pose.identity(), request.node.name[:20])
+    cell = EmulatedCspCell(load_model(default_model_path()), Pose.identity(), request.node.name[:24], request.param)
     yield cell
     cell.close()
 
@@ -136,9 +141,11 @@ def test_bring_up_enables_every_drive_in_csp_from_its_eds(emulated):
         assert master_reports, "no report on SYNC"
         last = master_reports[-1]
         assert all(profile.power_state(word) == "OPERATION ENABLED" for word in last.statuswords)
-        assert np.all(np.isnan(last.force))  # the vendor EDS maps no 0x6077
+        if master.layouts[0].reports_force:
+            assert np.all(last.force[2] > 0.0)  # the z axis carries the part
+        else:
+            assert np.all(np.isnan(last.force)) and any("0x6077" in why for why in master.unprotected())
         np.testing.assert_allclose(last.actual, last.demand, atol=1e-8)
-        assert any("0x6077" in why for why in master.unprotected())
 
 
 def test_a_merge_executed_from_a_target_per_sync_ends_at_the_target(emulated):
@@ -192,7 +199,7 @@ def test_a_drive_the_profile_cannot_use_is_refused_and_nothing_is_enabled(tmp_pa
     lines = [f"{key}={value}" if line.startswith(f"{key}=") else line for line in block.split("\n")]
     eds = tmp_path / "drive.eds"
     eds.write_text(text[:start] + "\n".join(lines) + text[end:])
-    cell = EmulatedCspCell(load_model(default_model_path()), Pose.identity(), request.node.name[-20:], eds=eds)
+    cell = EmulatedCspCell(load_model(default_model_path()), Pose.identity(), request.node.name[-20:], eds)
     try:
         with pytest.raises(Cia402Error, match=rf"drive 11( \(positioner_1_x\))?: .*{why}"):
             cell.masters[0].bring_up(cell.epoch_ns, threading.Event())
