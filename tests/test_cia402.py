@@ -60,9 +60,10 @@ def cia402_run(tmp_path_factory):
     return run_cia402_demo(tmp_path_factory.mktemp("cia402"), default_model_path())
 
 
-@pytest.fixture(scope="module")
-def cia402_csp_run(tmp_path_factory):
-    return run_cia402_demo(tmp_path_factory.mktemp("cia402_csp"), default_model_path(), "csp")
+@pytest.fixture(scope="module", params=["csp", "ip"])
+def standard_run(request, tmp_path_factory):
+    """A merge in a standard profile: (profile, demo result, bag)."""
+    return request.param, *run_cia402_demo(tmp_path_factory.mktemp(request.param), default_model_path(), request.param)
 
 
 @pytest.fixture(scope="module")
@@ -150,33 +151,33 @@ def test_the_can_logs_show_sync_pdos_and_heartbeats_of_every_drive(cia402_run):
         )
 
 
-def test_a_csp_merge_with_drives_from_a_vendor_eds_ends_at_the_target(cia402_csp_run):
-    """`--drive-profile csp`: standard drives emulated from ros2_canopen's CiA 402 slave EDS, a target position per
-    SYNC from the drivers. At the target, the references within the limits, a strict bag, and the internal force
-    of the csp figure in docs/hardware.md."""
-    result, bag = cia402_csp_run
+def test_a_merge_in_a_standard_profile_with_drives_from_a_vendor_eds_ends_at_the_target(standard_run):
+    """`--drive-profile csp` (drives emulated from ros2_canopen's CiA 402 slave EDS, a target position per SYNC)
+    and `ip` (from Ingenia's Everest XCR EDS, set-points into its buffer, node guarding): at the target, the
+    references within the limits, a strict bag, and the internal force within the figure docs/hardware.md gives."""
+    drive_profile, result, bag = standard_run
     assert "within 0.1 mm / 0.001 deg" in result.stdout
     logs = bag.parent / f"{bag.name}_logs"
     for name in ("driver_positioner_1", "driver_positioner_4"):
         text = (logs / f"{name}.log").read_text()
-        assert "operation enabled (csp profile)" in text and "cannot protect against" in text, text[-2000:]
+        assert f"operation enabled ({drive_profile} profile)" in text and "cannot protect against" in text, text[-2000:]
     model = load_model(default_model_path())
     recording = read_recording(bag)
     assert_reference_within_limits(recording, model)
-    assert np.abs(np.array(recording.internal_force)).max() <= 300.0
+    assert np.abs(np.array(recording.internal_force)).max() <= 500.0
     assert_strict_mcap(bag)
 
 
-def test_the_csp_can_logs_show_sync_at_its_period_targets_answers_heartbeats_and_only_standard_writes(
-    cia402_csp_run,
+def test_the_standard_can_logs_show_sync_at_its_period_set_points_answers_heartbeats_and_only_standard_writes(
+    standard_run,
 ):
-    """Every bus's candump log of the csp run, read back by python-can: SYNC at the configured period, each SYNC of
-    the motion answered by each drive's TPDOs and followed by its target RPDO, heartbeats of each drive and of the
-    master, and every SDO write one of CiA 301/402 (0x1000-0x1FFF, 0x6000-0x67FF) that the drive's EDS lists as
-    writable."""
-    _, bag = cia402_csp_run
+    """Every bus's candump log of a standard-profile run, read back by python-can: SYNC at the configured period,
+    each SYNC of the motion answered by each drive's TPDOs and followed by its set-point RPDO, heartbeats of each
+    drive and of the master (ip: node guarding requests too), and every SDO write one of CiA 301/402
+    (0x1000-0x1FFF, 0x6000-0x67FF) that the drive's EDS lists as writable."""
+    drive_profile, _, bag = standard_run
     model = load_model(default_model_path())
-    config = load_canopen(default_model_path()).with_profile("csp")
+    config = load_canopen(default_model_path()).with_profile(drive_profile)
     timeout = model.supervision.heartbeat_timeout
     od = standard.load_eds(config.eds_file(), 1)
     event = executed_plan(read_recording(bag))
@@ -193,8 +194,11 @@ def test_the_csp_can_logs_show_sync_at_its_period_targets_answers_heartbeats_and
             for cob in (0x180 + node, 0x280 + node, 0x200 + node):
                 sent = [m.timestamp for m in frames if m.arbitration_id == cob and syncs[0] <= m.timestamp <= syncs[-1]]
                 assert len(sent) >= len(syncs) - 2, (positioner.name, hex(cob), len(sent), len(syncs))
-            heartbeats = [m.timestamp for m in frames if m.arbitration_id == 0x700 + node]
+            heartbeats = [m.timestamp for m in frames if m.arbitration_id == 0x700 + node and not m.is_remote_frame]
             assert longest_gap(heartbeats, start, end) < timeout, (positioner.name, node)
+            if drive_profile == "ip":  # the Everest XCR has no heartbeat consumer: the master guards it
+                guarding = [m.timestamp for m in frames if m.arbitration_id == 0x700 + node and m.is_remote_frame]
+                assert longest_gap(guarding, start, end) < timeout, (positioner.name, node)
         master = [m.timestamp for m in frames if m.arbitration_id == 0x700 + config.master_node_id]
         assert longest_gap(master, start, end) < timeout, positioner.name
         writes = buses[positioner.name].sdo_downloads

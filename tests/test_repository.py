@@ -71,7 +71,7 @@ TESTED_ELSEWHERE = {
     "merging_axis_driver/axis_driver_node.py": "tests/test_two_processes.py",
     "merging_axis_driver/cia402_master.py": "merging_sim/test/test_emulated_drives.py",
     "merging_axis_driver/cia402_bus.py": "merging_sim/test/test_emulated_drives.py",
-    "merging_axis_driver/csp_master.py": "merging_sim/test/test_emulated_csp_drives.py",
+    "merging_axis_driver/cyclic_master.py": "merging_sim/test/test_emulated_cyclic_drives.py",
     "merging_axis_driver/drive_backends.py": "tests/test_cia402.py",
     "merging_bringup/bag_play.py": "tests/test_merge_end_to_end.py",
     "merging_bringup/bag_reader.py": "tests/test_bag_checks.py",

@@ -1,5 +1,5 @@
 """One positioner's CAN bus seen from its driver as NMT master (python-canopen on python-can), ROS-free: what every
-drive profile shares (merging_axis_driver.cia402_master for table, merging_axis_driver.csp_master for csp). SI units
+drive profile shares (merging_axis_driver.cia402_master for table, merging_axis_driver.cyclic_master for csp). SI units
 inside, times in ns of the common clock.
 
 - connect: the drives' nodes from their EDS, their heartbeats and emergencies watched, and the master heartbeat as
@@ -63,10 +63,12 @@ class Cia402Bus:
             node.nmt.add_heartbeat_callback(self._heartbeat_callback(k))
             node.emcy.add_callback(self._emcy_callback(k))
         self.subscribe()
-        self.network.connect(interface=interface, channel=channel)
+        self.network.connect(interface=interface, channel=channel, receive_own_messages=self.hears_own_frames)
         self.heartbeat_task = self.network.send_periodic(
             0x700 + self.config.master_node_id, bytes([profile.NMT_OPERATIONAL]), self.config.heartbeat_period
         )
+
+    hears_own_frames = False  # whether the profile needs the bus's own SYNC frames back, with their timestamps
 
     def subscribe(self) -> None:
         """The profile's TPDO callbacks, before the bus is connected."""
@@ -175,9 +177,10 @@ class Cia402Bus:
 
 
 def map_pdo(pdo_map, layout, cob_id: int, transmission: int) -> None:
-    """Map layout ((object, bits), ...) into a PDO with this COB-ID and transmission type, enabled, and write it."""
+    """Map layout ((index, subindex, bits), ...) into a PDO with this COB-ID and transmission type, enabled, and
+    write it."""
     pdo_map.clear()
-    for index, bits in layout:
-        pdo_map.add_variable(index, 0, bits)
+    for index, subindex, bits in layout:
+        pdo_map.add_variable(index, subindex, bits)
     pdo_map.cob_id, pdo_map.trans_type, pdo_map.enabled = cob_id, transmission, True
     pdo_map.save()

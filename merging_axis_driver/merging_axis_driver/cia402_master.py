@@ -1,7 +1,7 @@
 """The cia402 backend's table profile: one positioner's three CiA 402 drives seen from its driver over CANopen
 (merging_axis_driver.cia402_bus), ROS-free; SI units inside, merging_core.cia402_profile on the bus, times in ns of
 the common clock. It drives drives that implement the profile's buffered-table position mode (this project's;
-merging_sim's emulated drives here); any other CiA 402 drive takes the csp profile (merging_axis_driver.csp_master).
+merging_sim's emulated drives here); any other CiA 402 drive takes the csp profile (merging_axis_driver.cyclic_master).
 
 - bring_up: identity (device type), heartbeat producer and consumer times, following error window, rated force,
   mode (interpolated position, buffered table), PDO mapping (the shared authority RPDOs, TPDOs on SYNC and on
@@ -126,11 +126,11 @@ class Cia402Master(Cia402Bus):
         first = self.nodes[0].id
         node.rpdo.read(from_od=True)  # the EDS's defaults: every mapping used is written below
         for number, layout in enumerate(profile.RPDOS, start=1):
-            map_pdo(node.rpdo[number], layout, 0x100 + 0x100 * number + first, profile.ON_CHANGE)
+            map_pdo(node.rpdo[number], _with_subindex(layout), 0x100 + 0x100 * number + first, profile.ON_CHANGE)
         node.tpdo.read(from_od=True)
         tpdos = zip(profile.TPDOS, profile.TPDO_TRANSMISSION, profile.TPDO_COB_BASES, strict=True)
         for number, (layout, kind, base) in enumerate(tpdos, start=1):
-            map_pdo(node.tpdo[number], layout, base + node.id, kind)
+            map_pdo(node.tpdo[number], _with_subindex(layout), base + node.id, kind)
 
     def _answer_callback(self, k: int, number: int, indices: list[int]):
         layout = profile.pdo_struct(indices)
@@ -268,3 +268,8 @@ class Cia402Master(Cia402Bus):
             ramps = [self._sent_ramp(self.held.get(k, math.nan)) for k in range(len(self.nodes))]
         ramps = [ramp for ramp in ramps if ramp is not None]
         return min(ramps, key=lambda ramp: ramp.standstill, default=None)
+
+
+def _with_subindex(layout):
+    """A table PDO layout ((object, bits), ...) as map_pdo takes it (sub-index 0)."""
+    return [(index, 0, bits) for index, bits in layout]

@@ -25,7 +25,7 @@ from merging_ros.trajectory_messages import drive_state
 
 from .cia402_bus import Cia402Error
 from .cia402_master import Cia402Master, DriveReport
-from .csp_master import CspMaster
+from .cyclic_master import CyclicMaster
 from .driver_supervisor import DriveMonitor
 
 ReportCallback = Callable[[JointTrajectoryControllerState], None]
@@ -111,7 +111,7 @@ class SimulatedDrives:
 
 class Cia402Drives:
     """CiA 402 drives on this positioner's CAN bus, the driver as NMT master of its profile (cia402_master for table,
-    csp_master for csp), brought up in the background."""
+    cyclic_master for csp), brought up in the background."""
 
     name = Backend.CIA402
     watches_bus = True
@@ -121,7 +121,7 @@ class Cia402Drives:
         supervision = model.supervision
         self.node, self.on_report, self.on_failure = node, on_report, on_failure
         self.joint_names = model.positioners[index].joint_names
-        master = CspMaster if config.profile is DriveProfile.CSP else Cia402Master
+        master = Cia402Master if config.profile is DriveProfile.TABLE else CyclicMaster
         self.master = master(
             model.positioners[index],
             config.node_ids[index],

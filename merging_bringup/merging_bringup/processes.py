@@ -147,9 +147,9 @@ class System:
                 "rate:=50.0",
                 "-p",
                 "drive_state_divider:=1",
-                "-p",
-                f"drive_profile:={self.drive_profile}",
             ]
+            drive_profile = ["-p", f"drive_profile:={self.drive_profile}"] if self.drive_profile else []
+            sim += drive_profile
             sim += ["-p", "can_channels:=[" + ", ".join(repr(c) for c in channels.values()) + "]"]
         self.nodes.append(
             NodeProcess(
@@ -208,7 +208,7 @@ class System:
             if channels:
                 arguments += ["-p", f"backend:={Backend.CIA402}", "-p", "can_interface:=remote"]
                 arguments += ["-p", f"can_channel:={channels[positioner.name]}"]
-                arguments += ["-p", f"drive_profile:={self.drive_profile}"]
+                arguments += drive_profile
             self.nodes.append(
                 NodeProcess(
                     f"driver_{positioner.name}",

@@ -3,7 +3,7 @@ buffered trajectory on its own clock under the movement authority its driver gra
 (merging_core.movement_authority). The path clock runs at rate 1 up to the authority's ramp and then slows to
 standstill; a coordinated stop replaces the authority with the stop's ramp; without authority for its trajectory it
 holds where it is. The simulated drives execute it (merging_sim), and so does a cyclic (CSP) master for drives that
-hold nothing ahead (merging_axis_driver.csp_master): the position it sends before each SYNC.
+hold nothing ahead (merging_axis_driver.cyclic_master): the position it sends before each SYNC.
 """
 
 from __future__ import annotations

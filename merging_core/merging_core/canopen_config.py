@@ -1,7 +1,8 @@
 """The CiA 402 backend's bus settings (the system YAML's canopen section), apart from the planning model: which
 buses, node ids and periods the drivers and the emulated drives use, and the drive profile they speak:
-table (merging_core.cia402_profile: the buffered trajectory under movement authority, this project's drives) or
-csp (merging_core.cia402_standard: cyclic synchronous position, any CiA 402 drive, from its own EDS)."""
+table (merging_core.cia402_profile: the buffered trajectory under movement authority, this project's drives), csp
+or ip (merging_core.cia402_standard: cyclic synchronous or interpolated position, any CiA 402 drive, from its own
+EDS)."""
 
 from __future__ import annotations
 
@@ -20,6 +21,15 @@ class DriveProfile(StrEnum):
 
     TABLE = "table"  # the verified trajectory buffered in the drive, executed under movement authority
     CSP = "csp"  # cyclic synchronous position (CiA 402 mode 8): a target position before every SYNC
+    IP = "ip"  # interpolated position (CiA 402 mode 7, linear): set-points into the drive's buffer, one per SYNC
+
+    @property
+    def mode(self) -> int | None:
+        """The CiA 402 mode of operation of a standard profile (None: table, the project's own)."""
+        return {
+            DriveProfile.CSP: cia402_standard.CYCLIC_SYNCHRONOUS_POSITION,
+            DriveProfile.IP: cia402_standard.INTERPOLATED_POSITION,
+        }.get(self)
 
 
 def drive_profile_of(name: str) -> DriveProfile:
@@ -47,10 +57,12 @@ class Canopen:
     eds: Path | None = None  # the drives' EDS (relative to the YAML); None: the profile's default
 
     def eds_file(self) -> Path:
-        """The drives' EDS: the one the YAML names, else table's own or, for csp, ros2_canopen's CiA 402 slave."""
+        """The drives' EDS: the one the YAML names, else table's own or the standard mode's vendor EDS
+        (merging_core.cia402_standard.default_eds)."""
         if self.eds is not None:
             return self.eds
-        return cia402_profile.EDS_FILE if self.profile is DriveProfile.TABLE else cia402_standard.STANDARD_EDS_FILE
+        mode = self.profile.mode
+        return cia402_profile.EDS_FILE if mode is None else cia402_standard.default_eds(mode)
 
     def with_profile(self, name: str) -> Canopen:
         """These settings with another profile ('' keeps this one's); ConfigError naming an unknown one."""

@@ -44,7 +44,7 @@ from merging_ros.topics import (
 from merging_ros.trajectory_messages import accept_message, drive_state, heard_command
 
 from .calibration import calibrated_cell
-from .emulated_csp_drives import CyclicPositionDrive, EmulatedCspDrives
+from .emulated_cyclic_drives import CyclicPositionDrive, EmulatedCyclicDrives
 from .emulated_drives import EmulatedPositionerDrives
 from .sim_faults import CANOPEN_FAULTS, parse_sim_fault
 from .simulated_cell import CellSample, SimulatedCell
@@ -89,7 +89,7 @@ class PartSimNode(Node):
         initial = Pose.from_position_quaternion(values[:3], values[3:], "initial_pose")
         self.canopen = backend_of(parameters.backend) is Backend.CIA402
         self.canopen_config = load_canopen(parameters.system_file).with_profile(parameters.drive_profile)
-        self.cyclic = self.canopen and self.canopen_config.profile is DriveProfile.CSP
+        self.cyclic = self.canopen and self.canopen_config.profile is not DriveProfile.TABLE
         self.cell = SimulatedCell(
             self.model,
             initial,
@@ -154,7 +154,7 @@ class PartSimNode(Node):
                 )
             )
 
-    def _connect_buses(self, parameters) -> list[EmulatedPositionerDrives] | list[EmulatedCspDrives]:
+    def _connect_buses(self, parameters) -> list[EmulatedPositionerDrives] | list[EmulatedCyclicDrives]:
         """The emulated CiA 402 drives of the profile, one bus per positioner."""
         config = self.canopen_config
         interface = parameters.can_interface or config.interface
@@ -167,15 +167,12 @@ class PartSimNode(Node):
             if self.cyclic:
                 eds = str(config.eds_file())
                 positions = self.cell.servos.position[3 * index : 3 * index + 3]
-                bus = EmulatedCspDrives(index, node_ids, units, config, eds, positions, self.epoch_ns, self._now_ns)
+                bus = EmulatedCyclicDrives(index, node_ids, units, config, eds, positions, self.epoch_ns)
             else:
                 bus = EmulatedPositionerDrives(index, node_ids, units, config, self.epoch_ns)
             bus.connect(interface, channels[index])
             buses.append(bus)
         return buses
-
-    def _now_ns(self) -> int:
-        return self.get_clock().now().nanoseconds
 
     def _now(self) -> float:
         return seconds_after(self.get_clock().now().nanoseconds, self.epoch_ns)

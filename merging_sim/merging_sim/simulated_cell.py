@@ -66,7 +66,7 @@ class SimulatedCell:
     ):
         """axes_per_drive: 3, a positioner's drives fed as one (over ROS), or 1, a drive per axis (CiA 402); drives
         in joint_names order, each a drive_type(initial positions): the buffered trajectory under authority, or a
-        CSP drive's interpolator (merging_sim.emulated_csp_drives)."""
+        CSP drive's interpolator (merging_sim.emulated_cyclic_drives)."""
         self.model = model
         self.part = CompliantPart(model, initial, stiffness=stiffness, damping_ratio=damping_ratio)
         axes = inverse_kinematics(model, initial)
