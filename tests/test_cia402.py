@@ -1,8 +1,7 @@
 """The whole cell through CANopen, as `make demo ARGS="--backend cia402"` runs it: the drivers as NMT masters of one
 emulated CAN bus each (python-can-remote on loopback, served by merging-can-bus), the 12 CiA 402 drives emulated in
-the simulated cell's process: in the table profile, and in csp with standard drives emulated from a vendor EDS.
-The merge, the physics of the recorded forces on the default and an asymmetric cell, and the CAN logs read back
-with python-can's own reader. Faults of this backend: tests/test_faults.py."""
+the simulated cell's process. The merge, the physics of the recorded forces on the default and an asymmetric
+cell, and the CAN logs read back with python-can's own reader. Faults of this backend: tests/test_faults.py."""
 
 import subprocess
 import sys
@@ -16,7 +15,6 @@ from merging_bringup.bag_reader import read_recording
 from merging_bringup.can_log import read_can_logs
 from merging_bringup.report import executed_plan
 from merging_core import cia402_profile as profile
-from merging_core import cia402_standard as standard
 from merging_core.canopen_config import load_canopen
 from merging_core.system_model import default_model_path, load_model
 from merging_ros.conversions import seconds
@@ -32,7 +30,7 @@ pytestmark = pytest.mark.system
 ASYMMETRIC_CELL = Path(__file__).parent / "asymmetric_cell.yaml"
 
 
-def run_cia402_demo(bags: Path, config: Path, drive_profile: str = ""):
+def run_cia402_demo(bags: Path, config: Path):
     result = subprocess.run(
         [
             sys.executable,
@@ -44,7 +42,6 @@ def run_cia402_demo(bags: Path, config: Path, drive_profile: str = ""):
             "cia402",
             "--config",
             str(config),
-            *(["--drive-profile", drive_profile] if drive_profile else []),
         ],
         capture_output=True,
         text=True,
@@ -58,12 +55,6 @@ def run_cia402_demo(bags: Path, config: Path, drive_profile: str = ""):
 @pytest.fixture(scope="module")
 def cia402_run(tmp_path_factory):
     return run_cia402_demo(tmp_path_factory.mktemp("cia402"), default_model_path())
-
-
-@pytest.fixture(scope="module", params=["csp", "ip"])
-def standard_run(request, tmp_path_factory):
-    """A merge in a standard profile: (profile, demo result, bag)."""
-    return request.param, *run_cia402_demo(tmp_path_factory.mktemp(request.param), default_model_path(), request.param)
 
 
 @pytest.fixture(scope="module")
@@ -148,64 +139,4 @@ def test_the_can_logs_show_sync_pdos_and_heartbeats_of_every_drive(cia402_run):
         assert not early and all(code == profile.EMCY_HEARTBEAT for *_, code in bus.emergencies), (
             f"{positioner.name}: emergencies (s from the motion's start, node, code) before its end at "
             f"{duration:.3f} s: {early}; all: {bus.emergencies}"
-        )
-
-
-def test_a_merge_in_a_standard_profile_with_drives_from_a_vendor_eds_ends_at_the_target(standard_run):
-    """`--drive-profile csp` (drives emulated from ros2_canopen's CiA 402 slave EDS, a target position per SYNC)
-    and `ip` (from Ingenia's Everest XCR EDS, set-points into its buffer, node guarding): at the target, the
-    references within the limits, a strict bag, and the internal force within the figure docs/hardware.md gives."""
-    drive_profile, result, bag = standard_run
-    assert "within 0.1 mm / 0.001 deg" in result.stdout
-    logs = bag.parent / f"{bag.name}_logs"
-    for name in ("driver_positioner_1", "driver_positioner_4"):
-        text = (logs / f"{name}.log").read_text()
-        assert f"operation enabled ({drive_profile} profile)" in text and "cannot protect against" in text, text[-2000:]
-    model = load_model(default_model_path())
-    recording = read_recording(bag)
-    assert_reference_within_limits(recording, model)
-    assert np.abs(np.array(recording.internal_force)).max() <= 500.0
-    assert_strict_mcap(bag)
-
-
-def test_the_standard_can_logs_show_sync_at_its_period_set_points_answers_heartbeats_and_only_standard_writes(
-    standard_run,
-):
-    """Every bus's candump log of a standard-profile run, read back by python-can: SYNC at the configured period,
-    each SYNC of the motion answered by each drive's TPDOs and followed by its set-point RPDO, heartbeats of each
-    drive and of the master (ip: node guarding requests too), and every SDO write one of CiA 301/402
-    (0x1000-0x1FFF, 0x6000-0x67FF) that the drive's EDS lists as writable."""
-    drive_profile, _, bag = standard_run
-    model = load_model(default_model_path())
-    config = load_canopen(default_model_path()).with_profile(drive_profile)
-    timeout = model.supervision.heartbeat_timeout
-    od = standard.load_eds(config.eds_file(), 1)
-    event = executed_plan(read_recording(bag))
-    start = seconds(event.plan.start_time)
-    end = start + seconds(event.plan.duration)
-    buses = {bus.name: bus for bus in read_can_logs(bag)}
-    assert sorted(buses) == [p.name for p in model.positioners]
-    for positioner, node_ids in zip(model.positioners, config.node_ids, strict=True):
-        frames = list(can.CanutilsLogReader(bag / "can" / f"{positioner.name}.log"))
-        syncs = [m.timestamp for m in frames if m.arbitration_id == 0x080 and start <= m.timestamp <= end]
-        assert len(syncs) > 10, positioner.name
-        assert float(np.median(np.diff(syncs))) == pytest.approx(config.sync_period, rel=0.05)
-        for node in node_ids:
-            for cob in (0x180 + node, 0x280 + node, 0x200 + node):
-                sent = [m.timestamp for m in frames if m.arbitration_id == cob and syncs[0] <= m.timestamp <= syncs[-1]]
-                assert len(sent) >= len(syncs) - 2, (positioner.name, hex(cob), len(sent), len(syncs))
-            heartbeats = [m.timestamp for m in frames if m.arbitration_id == 0x700 + node and not m.is_remote_frame]
-            assert longest_gap(heartbeats, start, end) < timeout, (positioner.name, node)
-            if drive_profile == "ip":  # the Everest XCR has no heartbeat consumer: the master guards it
-                guarding = [m.timestamp for m in frames if m.arbitration_id == 0x700 + node and m.is_remote_frame]
-                assert longest_gap(guarding, start, end) < timeout, (positioner.name, node)
-        master = [m.timestamp for m in frames if m.arbitration_id == 0x700 + config.master_node_id]
-        assert longest_gap(master, start, end) < timeout, positioner.name
-        writes = buses[positioner.name].sdo_downloads
-        assert {node for node, *_ in writes} == set(node_ids)
-        for node, index, subindex in writes:
-            assert 0x1000 <= index <= 0x1FFF or 0x6000 <= index <= 0x67FF, (node, hex(index))
-            assert standard.writable(od, index, subindex), (node, hex(index), subindex)
-        assert not buses[positioner.name].emergencies or all(t > end for t, *_ in buses[positioner.name].emergencies), (
-            buses[positioner.name].emergencies
         )

@@ -23,6 +23,7 @@ synchronous position (csp, mode 8) or interpolated position (ip, mode 7), brough
 
 from __future__ import annotations
 
+import collections
 import math
 import threading
 
@@ -41,6 +42,7 @@ from .cia402_bus import Cia402Bus, Cia402Error, map_pdo
 from .cia402_master import DriveReport
 
 FOLLOWING_ERROR_TIME = 0.05  # s a following error beyond the window lasts before the drive faults (0x6066)
+ANSWERS_KEPT = 8  # of each drive's TPDOs and of the SYNCs, for pairing answers with the SYNC they answer
 
 
 class CyclicMaster(Cia402Bus):
@@ -54,7 +56,8 @@ class CyclicMaster(Cia402Bus):
         self.heartbeat_timeout, self.path_tolerance = heartbeat_timeout, path_tolerance
         self.period_ns = round(config.sync_period * 1e9)
         self.generator: AuthorityTrajectory | None = None  # from bring-up, at the drives' actual positions
-        self.answers: dict[tuple[int, int], tuple[int, dict]] = {}  # (drive, tpdo) -> (ns received, values)
+        self.answers: dict[tuple[int, int], collections.deque] = {}  # (drive, tpdo) -> its (ns sent, values)
+        self.syncs: collections.deque[int] = collections.deque(maxlen=ANSWERS_KEPT)  # ns of the newest SYNCs
         self.sync_ns: int | None = None  # the newest SYNC on the bus (its timestamp)
         self.reported_sync_ns: int | None = None
         self.queued = 0  # ip: set-points in the drives' buffers (sent, less one per SYNC answered)
@@ -82,6 +85,7 @@ class CyclicMaster(Cia402Bus):
         sync_ns = round(timestamp * 1e9)
         with self.lock:
             self.sync_ns = sync_ns
+            self.syncs.append(sync_ns)
             self.queued -= 1
         if self.ready:
             self._send_set_points(sync_ns)
@@ -185,7 +189,7 @@ class CyclicMaster(Cia402Bus):
             received = round(pdo_map.timestamp * 1e9)  # as the bus timestamped it
             values = {variable.index: variable.raw for variable in pdo_map}
             with self.lock:
-                self.answers[(k, number)] = (received, values)
+                self.answers.setdefault((k, number), collections.deque(maxlen=ANSWERS_KEPT)).append((received, values))
 
         return on_answer
 
@@ -228,19 +232,25 @@ class CyclicMaster(Cia402Bus):
         return self._report()
 
     def _report(self) -> DriveReport | None:
-        """The answers to the newest SYNC, once, when every drive has sent them; the demand is this master's
-        reference at that SYNC, velocity and force NaN where the drives do not report them."""
+        """The answers to the SYNC before the newest, once: each drive's TPDOs sent between it and the newest, one
+        each, and one each between it and the one before (otherwise an answer late by a period could be taken for
+        the next one's: such a SYNC is not reported). The demand is this master's reference at that SYNC; velocity
+        and force NaN where the drives do not report them."""
         with self.lock:
-            sync_ns = self.sync_ns
-            if sync_ns is None or sync_ns == self.reported_sync_ns:
+            if len(self.syncs) < 3 or self.syncs[-2] == self.reported_sync_ns:
                 return None
+            before, sync_ns, after = self.syncs[-3], self.syncs[-2], self.syncs[-1]
+            self.reported_sync_ns = sync_ns
             values = []
             for k, layout in enumerate(self.layouts):
-                answers = [self.answers.get((k, number)) for number in range(1, len(layout.tpdos) + 1)]
-                if any(answer is None or answer[0] < sync_ns for answer in answers):
-                    return None
-                values.append({index: value for answer in answers for index, value in answer[1].items()})
-            self.reported_sync_ns = sync_ns
+                merged = {}
+                for number in range(1, len(layout.tpdos) + 1):
+                    answers = self.answers.get((k, number), ())
+                    these = [answer for t, answer in answers if sync_ns <= t < after]
+                    if len(these) != 1 or sum(1 for t, _ in answers if before <= t < sync_ns) != 1:
+                        return None
+                    merged.update(these[0])
+                values.append(merged)
             position, velocity, acceleration = (
                 x[0] for x in self.generator.demand(np.array([seconds_after(sync_ns, self.epoch_ns)]))
             )

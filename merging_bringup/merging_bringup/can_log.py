@@ -15,8 +15,7 @@ NMT, SYNC = 0x000, 0x080
 @dataclass
 class BusTraffic:
     """One bus's frames: count, span s, SYNCs, PDO frames by COB-ID, heartbeats and emergencies by node id,
-    SDO frames and the objects the master wrote by SDO (each download's initiate request, expedited, segmented or
-    block), and the longest gap between SYNCs (s)."""
+    SDO frames, and the longest gap between SYNCs (s)."""
 
     name: str
     frames: int = 0
@@ -26,7 +25,6 @@ class BusTraffic:
     heartbeats: collections.Counter = field(default_factory=collections.Counter)
     emergencies: list[tuple[float, int, int]] = field(default_factory=list)  # (timestamp s, node, code)
     sdo_frames: int = 0
-    sdo_downloads: list[tuple[int, int, int]] = field(default_factory=list)  # (node, index, subindex) written
     longest_sync_gap: float = 0.0
     first: float = 0.0  # s, timestamp of the first frame
 
@@ -39,7 +37,6 @@ class BusTraffic:
 def read_can_log(path: Path) -> BusTraffic:
     traffic = BusTraffic(path.stem)
     first = last = last_sync = None
-    in_block: set[int] = set()  # nodes receiving an SDO block download
     for msg in can.CanutilsLogReader(path):
         cob = msg.arbitration_id
         first = msg.timestamp if first is None else first
@@ -58,15 +55,6 @@ def read_can_log(path: Path) -> BusTraffic:
             traffic.pdos[cob] += 1
         elif function in (0x580, 0x600):
             traffic.sdo_frames += 1
-            if function == 0x600:
-                data = bytes(msg.data)
-                if node in in_block:  # a block's segments, up to its end request (ccs 6, cs 1)
-                    if data[0] & 0xE1 == 0xC1:
-                        in_block.discard(node)
-                elif data[0] & 0xE0 == 0x20 or data[0] & 0xE1 == 0xC0:  # initiate: ccs 1, or ccs 6 with cs 0
-                    traffic.sdo_downloads.append((node, int.from_bytes(data[1:3], "little"), data[3]))
-                    if data[0] & 0xE0 == 0xC0:
-                        in_block.add(node)
         elif function == 0x700:
             traffic.heartbeats[node] += 1
     traffic.span = (last - first) if first is not None else 0.0

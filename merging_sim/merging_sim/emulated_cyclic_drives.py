@@ -39,10 +39,8 @@ from merging_core.common_clock import seconds_after
 from .emulated_drives import DriveNetwork
 from .simulated_cell import CellSample, SimulatedCell
 
-# s the cell waits for a bus's next SYNC to be heard before it integrates without it: longer than this process is
-# held off under load (a late SYNC otherwise becomes a hold of that bus's drives, which real drives never see),
-# shorter than the heartbeat timeout
-SYNC_WAIT = 0.25
+SYNC_WAIT = 2.0  # SYNC periods the cell waits for a bus's next SYNC before it integrates without it (the others'
+# samples, which its drives report, grow staler the longer it waits)
 QUICK_STOPPING_OPTIONS = frozenset({2, 3})  # 0x6007 values that quick-stop (2: disable voltage is a coast: not here)
 LOST_MASTER = 0x10  # EMCY error register: communication
 CYCLIC_MODES = (standard.CYCLIC_SYNCHRONOUS_POSITION, standard.INTERPOLATED_POSITION)
@@ -328,8 +326,8 @@ class EmulatedCyclicDrives:
     def frontier(self, now: float) -> float:
         """s: how far the cell may be integrated: to the next SYNC after the newest one this process has heard (its
         set-points are taken at the SYNC's own instant, however late this process hears it), or to now once SYNC
-        has been missing for SYNC_WAIT (a bus without SYNC: its drives hold)."""
-        if self.last_sync is None or now - self.last_sync > SYNC_WAIT:
+        has been missing for SYNC_WAIT periods (a bus without SYNC: its drives hold)."""
+        if self.last_sync is None or now - self.last_sync > SYNC_WAIT * self.config.sync_period:
             return now
         return min(now, self.last_sync + self.config.sync_period)
 

@@ -131,7 +131,7 @@ class LoopTask:
     def tick(self, now: float) -> None:
         if self.running and now >= self.due:
             self.network.send_message(self.can_id, self.data)
-            self.due = now + self.period
+            self.due = max(self.due + self.period, now)  # on its schedule: a loop step late does not delay the next
 
 
 class DriveNetwork(canopen.Network):
